@@ -59,7 +59,7 @@ from types import MappingProxyType
 from typing import Any
 
 import numpy as np
-from scipy import stats
+from scipy import special  # t and normal quantiles; scipy.stats costs ~1 s to import
 
 from bikemodel import BicycleParameters, Compliance, StabilityResult
 from bikemodel.core.errors import Fork2bikeError
@@ -524,8 +524,8 @@ def _interval(key: str, value: float, samples: np.ndarray, dof: float) -> Interv
     label, unit = OUTPUTS[key]
     good = samples[np.isfinite(samples)]
     sd = float(np.std(good, ddof=1)) if good.size > 1 else math.nan
-    k = float(stats.t.ppf(0.5 + CONFIDENCE / 2, dof)) if math.isfinite(dof) else float(
-        stats.norm.ppf(0.5 + CONFIDENCE / 2))
+    k = float(special.stdtrit(dof, 0.5 + CONFIDENCE / 2)) if math.isfinite(dof) else float(
+        special.ndtri(0.5 + CONFIDENCE / 2))
     lo, hi = (np.percentile(good, [100 * (1 - CONFIDENCE) / 2, 100 * (1 + CONFIDENCE) / 2])
               if good.size else (math.nan, math.nan))
     return Interval(key, label, unit, float(value), sd, float(dof), k, value - k * sd,
