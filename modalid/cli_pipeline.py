@@ -7,7 +7,7 @@ raw hammer data -> FRFs -> modes (circle fit) -> k_beta_f, k_beta_w, h_W, k_beta
 figures, summary.json, compliance.json and the mode tables to DIR (default pipeline-out).
 
 Nothing is half-written: everything is built in a temporary folder next to DIR and
-renamed into place (:func:`modalid.pipeline_report.write_output_folder`). The 95 %
+renamed into place (:class:`modalid.pipeline_report.OutputFolder`). The 95 %
 intervals (``--resamples N``, ``--no-uncertainty``) come from
 :mod:`modalid.pipeline_uncertainty`.
 
@@ -37,11 +37,11 @@ def _run(args: argparse.Namespace) -> int:
     from .pipeline import run_pipeline
     from .pipeline_definition import load_definition
     from .pipeline_report import (
+        OutputFolder,
         _cwd_relative,
         _g,
         check_output_folder,
         output_files,
-        write_output_folder,
     )
     from .pipeline_uncertainty import format_interval
 
@@ -65,12 +65,16 @@ def _run(args: argparse.Namespace) -> int:
         if args.resamples < 2:
             raise UsageError(f"--resamples {args.resamples}: must be at least 2")
         settings = replace(settings, enabled=True, resamples=args.resamples)
-    result = run_pipeline(definition, progress=say, uncertainty=settings,
-                          strict=True if args.strict else None)
-    for w in result.warnings:
-        say(f"warning: {w}")
-    say("writing the report and figures")
-    write_output_folder(result, out)
+    with OutputFolder(out) as folder:
+        # the figures of the nominal chain are drawn by worker processes while the
+        # uncertainty step runs
+        result = run_pipeline(definition, progress=say, uncertainty=settings,
+                              strict=True if args.strict else None,
+                              on_nominal=folder.start_figures)
+        for w in result.warnings:
+            say(f"warning: {w}")
+        say("writing the report and figures")
+        folder.write(result)
     s = result.stability
     print(f"fork lateral mode {result.fork.frequency_hz:.4f} Hz, wheel diametric mode "
           f"{result.wheel.frequency_hz:.4f} Hz")

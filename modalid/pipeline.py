@@ -167,7 +167,8 @@ def _uncertainty(d: PipelineDefinition, settings: UncertaintySettings,
 def run_pipeline(definition: PipelineDefinition | str | Path | None = None, *,
                  progress: Callable[[str], None] | None = None,
                  uncertainty: UncertaintySettings | None = None,
-                 strict: bool | None = None) -> PipelineResult:
+                 strict: bool | None = None,
+                 on_nominal: Callable[[PipelineResult], None] | None = None) -> PipelineResult:
     """Run the whole chain: hammer tests -> FRFs -> modes -> stiffness -> bicycle stability.
 
     Parameters
@@ -185,6 +186,10 @@ def run_pipeline(definition: PipelineDefinition | str | Path | None = None, *,
     strict : bool, optional
         Every plausibility warning (:mod:`modalid.pipeline_checks`) is an error; default
         the definition's ``[checks] strict``.
+    on_nominal : callable, optional
+        Called with the result of the nominal chain (``uncertainty`` None) before the
+        uncertainty step starts, e.g. to draw its figures meanwhile
+        (:meth:`modalid.pipeline_report.OutputFolder.start_figures`).
 
     Returns
     -------
@@ -268,18 +273,21 @@ def run_pipeline(definition: PipelineDefinition | str | Path | None = None, *,
     lap("bicycle stability")
     note(f"bicycle: v_w = {stability.weave_speed:.4f} m/s, v_c = "
          f"{stability.capsize_speed:.4f} m/s")
-    settings = d.uncertainty if uncertainty is None else uncertainty
-    unc = None
-    if settings.enabled:
-        unc = _uncertainty(d, settings, ((fork, fork_test), (wheel, wheel_test)), fitted,
-                           stability, messages, note)
-        lap("uncertainty")
-        if unc is not None and "weave_speed" in unc.intervals:
-            iv = unc.intervals["weave_speed"]
-            note(f"uncertainty: v_w = {format_interval(iv.value, iv.half_width, 'm/s')} (95 %)")
-    return PipelineResult(
+    nominal = PipelineResult(
         definition=d, fork=fork, wheel=wheel, stiffness=report, compliance=compliance,
         stability=stability, rigid=rigid, sweep=sweep, true_stiffness=true_stiffness,
         true_stability=true_stability, warnings=tuple(messages), timings=tuple(timings),
-        uncertainty=unc, plausibility=checks)
-
+        uncertainty=None, plausibility=checks)
+    settings = d.uncertainty if uncertainty is None else uncertainty
+    if not settings.enabled:
+        return nominal
+    if on_nominal is not None:
+        on_nominal(nominal)
+    unc = _uncertainty(d, settings, ((fork, fork_test), (wheel, wheel_test)), fitted,
+                       stability, messages, note)
+    lap("uncertainty")
+    if unc is not None and "weave_speed" in unc.intervals:
+        iv = unc.intervals["weave_speed"]
+        note(f"uncertainty: v_w = {format_interval(iv.value, iv.half_width, 'm/s')} (95 %)")
+    return replace(nominal, warnings=tuple(messages), timings=tuple(timings),
+                   uncertainty=unc)

@@ -18,9 +18,9 @@ import os
 import re
 import secrets
 import shutil
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any, Self
 
 import numpy as np
 
@@ -32,9 +32,13 @@ from bikemodel.parameters import save_compliance
 from .pipeline_results import ComponentResult, PipelineResult
 from .pipeline_uncertainty import SYMBOLS, format_interval
 
+if TYPE_CHECKING:
+    from bikemodel.core.figures import FigureWorkers
+
 __all__ = [
     "OUTPUT_FILES",
     "UNCERTAINTY_FILES",
+    "OutputFolder",
     "check_output_folder",
     "format_report",
     "input_path",
@@ -472,54 +476,78 @@ def _fit_figure(comp: ComponentResult):
     return fig
 
 
-def _save_figure(fig, path: Path) -> None:
-    from bikemodel.core.figures import save_figure
-
-    save_figure(fig, path, dpi=110)
+FIGURE_DPI = 110
 
 
-def write_outputs(result: PipelineResult, folder: str | os.PathLike, *,
-                  final: str | os.PathLike | None = None) -> list[Path]:
-    """Write the files of :func:`output_files` into ``folder`` (which must exist).
-
-    Each file is written atomically. Inputs are named relative to ``final`` (the folder
-    the files will end up in, default ``folder``; see :func:`input_path`). Returns the
-    paths written, in the order of :data:`OUTPUT_FILES`.
-    """
+def _nominal_figures(result: PipelineResult) -> dict[str, Callable[[], Any]]:
+    """The figures of a run that need no uncertainty step: file name -> figure maker."""
     from bikemodel.plots import eigenvalue_figure, plot_mode_shapes
 
-    out = Path(folder)
-    named = Path(final) if final is not None else out
+    c = result.compliance
+    title = (f"{result.definition.title}\nk_β = {c.k_beta:.0f} N·m/rad, "
+             f"c_β = {c.c_beta:.1f} N·m·s/rad, h_W = {c.h_W:.3f} m (identified)")
+    return {
+        "fork_fit.png": lambda: _fit_figure(result.fork),
+        "wheel_fit.png": lambda: _fit_figure(result.wheel),
+        "eigenvalues.png": lambda: eigenvalue_figure(result.sweep, result=result.stability,
+                                                     title=title),
+        "mode_shapes.png": lambda: plot_mode_shapes(result.sweep,
+                                                    result.definition.modes_speed),
+    }
+
+
+def _figures_markdown(result: PipelineResult) -> dict[str, str]:
     figures = {"fork_fit": "fork_fit.png", "wheel_fit": "wheel_fit.png",
                "eigenvalues": "eigenvalues.png", "mode_shapes": "mode_shapes.png"}
     if result.uncertainty is not None:
+        figures["uncertainty"] = "uncertainty.png"
+    return figures
+
+
+def write_outputs(result: PipelineResult, folder: str | os.PathLike, *,
+                  final: str | os.PathLike | None = None,
+                  workers: FigureWorkers | None = None,
+                  nominal_figures_done: bool = False) -> list[Path]:
+    """Write the files of :func:`output_files` into ``folder`` (which must exist).
+
+    Each file is written atomically. Inputs are named relative to ``final`` (the folder
+    the files will end up in, default ``folder``; see :func:`input_path`). The figures
+    are drawn by ``workers`` (default: one at a time, in this process), and waited for
+    before returning; ``nominal_figures_done`` skips those :func:`start_nominal_figures`
+    already handed to ``workers``. Returns the paths written, in the order of
+    :data:`OUTPUT_FILES`.
+    """
+    from bikemodel.core.figures import FigureWorkers
+
+    out = Path(folder)
+    named = Path(final) if final is not None else out
+    own = workers is None
+    workers = FigureWorkers(parallel=False) if own else workers
+    if result.uncertainty is not None:
         from .uncertainty_plots import uncertainty_figure
 
-        figures["uncertainty"] = "uncertainty.png"
-        _save_figure(uncertainty_figure(result.uncertainty, title=result.definition.title),
-                     out / figures["uncertainty"])
+        workers.submit(lambda: uncertainty_figure(result.uncertainty,
+                                                  title=result.definition.title),
+                       out / "uncertainty.png", dpi=FIGURE_DPI)
+    if not nominal_figures_done:
+        for name, make in _nominal_figures(result).items():
+            workers.submit(make, out / name, dpi=FIGURE_DPI)
+    if result.uncertainty is not None:
         with atomic_write(out / "uncertainty_samples.csv", newline="") as fh:
             result.uncertainty.samples_frame().to_csv(fh, index_label="sample",
                                                       float_format="%.12g")
     for comp in (result.fork, result.wheel):
         with atomic_write(out / f"{comp.spec.role}_modes.csv", newline="") as fh:
             comp.fit.table.to_csv(fh, index=False, float_format="%.10g")
-        _save_figure(_fit_figure(comp), out / figures[f"{comp.spec.role}_fit"])
-    c = result.compliance
-    title = (f"{result.definition.title}\nk_β = {c.k_beta:.0f} N·m/rad, "
-             f"c_β = {c.c_beta:.1f} N·m·s/rad, h_W = {c.h_W:.3f} m (identified)")
-    _save_figure(eigenvalue_figure(result.sweep, result=result.stability, title=title),
-                 out / figures["eigenvalues"])
-    _save_figure(plot_mode_shapes(result.sweep, result.definition.modes_speed),
-                 out / figures["mode_shapes"])
     save_compliance(result.compliance, out / "compliance.json")
     raw = result.summary()
     summary = _relative_inputs(raw, named)
     summary["outputs"] = output_files(result)
     write_json(out / "summary.json", summary)
-    report = format_report(result, figures=figures, folder=named)
+    report = format_report(result, figures=_figures_markdown(result), folder=named)
     with atomic_write(out / "report.md") as fh:
         fh.write(_relative_text(report, _input_folders(raw), named))
+    workers.wait()
     return [out / name for name in output_files(result)]
 
 
@@ -651,32 +679,95 @@ def _publish(tmp: Path, out: Path) -> None:
     shutil.rmtree(old, ignore_errors=True)
 
 
-def write_output_folder(result: PipelineResult, out: str | os.PathLike) -> None:
-    """Write a run's files into the folder ``out`` without ever leaving it half-written.
+class OutputFolder:
+    """A run's output folder under construction: built beside DIR, published in one step.
 
-    ``out`` holds one complete run at every moment (the previous one until the new one
-    is complete, see the notes above :func:`_publish`).
+    ``with OutputFolder(out) as folder: ... folder.write(result)`` builds the run in a
+    hidden sibling of ``out`` and swaps it in (see the notes above :func:`_publish`);
+    leaving the block by an exception (before or during :meth:`write`) kills the figure
+    workers, removes the sibling and leaves ``out`` untouched. :meth:`start_figures`
+    hands the figures that need no uncertainty step to worker processes
+    (:class:`~bikemodel.core.figures.FigureWorkers`), so that they are drawn while the
+    caller computes the intervals (the CLI passes it to
+    :func:`~modalid.pipeline.run_pipeline` as ``on_nominal``).
+
+    Parameters
+    ----------
+    out : path-like
+        DIR.
+    parallel : bool, optional
+        Draw the figures in forked workers (default where that is safe, see
+        :class:`~bikemodel.core.figures.FigureWorkers`); the files are the same either way.
 
     Raises
     ------
     InputFileError
         ``out`` cannot be written; nothing of this run is left behind.
     """
-    from bikemodel.core.fileio import immediate_writes
 
-    out = Path(out)
-    remove_stale_runs(out)
-    # Build next to DIR (same file system, so the swap is one rename); os.mkdir honours
-    # the umask, unlike tempfile.mkdtemp's private 0o700 folder.
-    tmp = out.absolute().parent / f".{out.name}.run-{os.getpid()}-{secrets.token_hex(4)}"
-    os.mkdir(tmp)
-    try:
+    def __init__(self, out: str | os.PathLike, *, parallel: bool | None = None):
+        from bikemodel.core.figures import FigureWorkers
+
+        self.out = Path(out)
+        self.workers = FigureWorkers(parallel=parallel, max_workers=8)
+        self._nominal_started = False
+        remove_stale_runs(self.out)
+        # Build next to DIR (same file system, so the swap is one rename); os.mkdir
+        # honours the umask, unlike tempfile.mkdtemp's private 0o700 folder.
+        self.build = (self.out.absolute().parent
+                      / f".{self.out.name}.run-{os.getpid()}-{secrets.token_hex(4)}")
+        try:
+            os.mkdir(self.build)
+        except OSError as exc:
+            raise InputFileError(f"--out {self.out}: cannot be written ({exc})") from None
+
+    def __enter__(self) -> Self:
+        return self
+
+    def __exit__(self, exc_type, exc, tb) -> None:
+        if exc_type is not None:
+            self.abort()
+
+    def start_figures(self, result: PipelineResult) -> None:
+        """Start drawing the figures that do not depend on the uncertainty step."""
+        from bikemodel.core.fileio import immediate_writes
+
         with immediate_writes():
-            write_outputs(result, tmp, final=out)
-        _publish(tmp, out)
-    except OSError as exc:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise InputFileError(f"--out {out}: cannot be written ({exc})") from None
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
+            for name, make in _nominal_figures(result).items():
+                self.workers.submit(make, self.build / name, dpi=FIGURE_DPI)
+        self._nominal_started = True
+
+    def write(self, result: PipelineResult) -> None:
+        """Write every file of the run, wait for the figures, then publish the folder."""
+        from bikemodel.core.fileio import immediate_writes
+
+        try:
+            with immediate_writes():
+                write_outputs(result, self.build, final=self.out, workers=self.workers,
+                              nominal_figures_done=self._nominal_started)
+            _publish(self.build, self.out)
+        except OSError as exc:
+            self.abort()
+            raise InputFileError(f"--out {self.out}: cannot be written ({exc})") from None
+
+    def abort(self) -> None:
+        """Kill the figure workers and remove the build folder; ``out`` is untouched."""
+        self.workers.cancel()
+        shutil.rmtree(self.build, ignore_errors=True)
+
+
+def write_output_folder(result: PipelineResult, out: str | os.PathLike, *,
+                        parallel: bool | None = None) -> None:
+    """Write a run's files into the folder ``out`` without ever leaving it half-written.
+
+    ``out`` holds one complete run at every moment (the previous one until the new one
+    is complete, see the notes above :func:`_publish`). ``parallel`` as
+    :class:`OutputFolder`.
+
+    Raises
+    ------
+    InputFileError
+        ``out`` cannot be written; nothing of this run is left behind.
+    """
+    with OutputFolder(out, parallel=parallel) as folder:
+        folder.write(result)

@@ -39,6 +39,7 @@ import pytest
 from numpy.testing import assert_allclose
 
 from bikemodel import BicycleParameters, Compliance, load_compliance, stability_indexes
+from bikemodel.core.figures import FigureError
 from modalid.cli import main
 from modalid.formats.hammer import load_test
 from modalid.fourbar import FourBarGeometry, velocity_ratios
@@ -308,6 +309,38 @@ def test_failure_while_publishing_leaves_out_untouched(capsys, tmp_path):
     assert rc == 2 and err[-1].startswith("modalid: error: --out ")
     assert [p.name for p in out.iterdir()] == ["report.md"]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["def.toml", "results"]
+
+
+def test_a_figure_failing_in_its_worker_leaves_out_untouched(capsys, tmp_path, monkeypatch):
+    import modalid.pipeline_report as report
+
+    def broken(comp):
+        raise ZeroDivisionError(f"planted in the {comp.spec.role} figure")
+
+    monkeypatch.setattr(report, "_fit_figure", broken)  # forked workers inherit it
+    out = tmp_path / "results"
+    out.mkdir()
+    (out / "notes.txt").write_text("mine")
+    with pytest.raises(FigureError, match="(?s)fork_fit.png: Traceback.*planted in the fork figure"):
+        main(["pipeline", str(_definition(tmp_path)), "--out", str(out), "--resamples", "4"])
+    capsys.readouterr()
+    assert [p.name for p in out.iterdir()] == ["notes.txt"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["def.toml", "results"]
+
+
+def test_figures_drawn_in_workers_equal_those_drawn_in_turn(tmp_path):
+    from modalid.pipeline import run_pipeline
+    from modalid.pipeline_report import write_output_folder
+
+    result = run_pipeline(_definition(tmp_path), uncertainty=None)
+    write_output_folder(result, tmp_path / "parallel", parallel=True)
+    write_output_folder(result, tmp_path / "serial", parallel=False)
+    names = sorted(p.name for p in (tmp_path / "serial").iterdir())
+    assert names == sorted(p.name for p in (tmp_path / "parallel").iterdir())
+    assert names == sorted(OUTPUT_FILES)
+    for name in names:
+        assert (tmp_path / "parallel" / name).read_bytes() == (
+            tmp_path / "serial" / name).read_bytes(), name
 
 
 _BAD = [

@@ -1,17 +1,30 @@
-"""Saving a matplotlib figure atomically, for both packages' figures and commands."""
+"""Saving matplotlib figures atomically, one at a time or in forked worker processes.
+
+:func:`save_figure` writes one figure. :class:`FigureWorkers` draws and saves figures in
+child processes forked from the caller, so that a command's figures are drawn on the
+other cores while it goes on computing: drawing dominates the run time of the report
+commands (``modalid pipeline`` draws five figures, ~1 s each), and matplotlib holds the
+GIL, so threads would not help.
+"""
 
 from __future__ import annotations
 
+import contextlib
 import os
+import pickle
+import signal
+import threading
+import traceback
+from collections.abc import Callable
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Self
 
 from .fileio import atomic_path
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
-__all__ = ["save_figure"]
+__all__ = ["FigureError", "FigureWorkers", "save_figure"]
 
 
 def save_figure(fig: Figure, path: str | os.PathLike, *, dpi: float = 150, **savefig_kw) -> Path:
@@ -30,3 +43,159 @@ def save_figure(fig: Figure, path: str | os.PathLike, *, dpi: float = 150, **sav
     finally:
         plt.close(fig)
     return target
+
+
+class FigureError(RuntimeError):
+    """A figure drawn in a worker process failed; the message ends with its traceback.
+
+    Not a :class:`~bikemodel.core.errors.Fork2bikeError`: a figure that cannot be drawn
+    from a valid result is a bug, and the command-line boundary keeps its traceback.
+    """
+
+
+def _die_with_parent(parent: int) -> None:
+    """Ask Linux to kill this (child) process when its parent dies (``PR_SET_PDEATHSIG``).
+
+    A worker of a killed command must not go on writing into the command's build folder.
+    Elsewhere a no-op.
+    """
+    with contextlib.suppress(Exception):
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, int(signal.SIGKILL), 0, 0, 0)  # PR_SET_PDEATHSIG = 1
+    if os.getppid() != parent:  # the parent died before the request took effect
+        os._exit(1)
+
+
+def _cpus() -> int:
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):
+        return max(1, os.cpu_count() or 1)
+
+
+def _report(exc: BaseException) -> bytes:
+    """What a failed worker tells its parent: the exception itself if it is a user's or
+    the system's (re-raised as is), else the traceback text."""
+    from .errors import Fork2bikeError
+
+    if isinstance(exc, (OSError, Fork2bikeError)):
+        with contextlib.suppress(Exception):
+            return b"P" + pickle.dumps(exc)
+    return b"T" + traceback.format_exc()[-8000:].encode()
+
+
+def _failure(target: Path, report: bytes, code: int) -> BaseException | str:
+    if report[:1] == b"P":
+        with contextlib.suppress(Exception):
+            return pickle.loads(report[1:])
+    text = report[1:].decode(errors="replace").strip()
+    return f"{target.name}: " + (text or f"the worker exited with status {code}")
+
+
+class FigureWorkers:
+    """Draw and save figures in forked child processes, at most ``max_workers`` at a time.
+
+    ``submit(make, path)`` calls ``make()`` (which returns a :class:`matplotlib.figure.Figure`)
+    and :func:`save_figure` on it, in a child process that inherits the caller's memory;
+    :meth:`wait` blocks until every figure is written and raises :class:`FigureError`
+    naming the first that failed. Used as a context manager, leaving the block by an
+    exception kills the workers still running, so nothing is written afterwards.
+
+    Parameters
+    ----------
+    parallel : bool, optional
+        Fork workers. Default: where :func:`os.fork` exists and the caller runs a single
+        thread (forking a threaded process, e.g. a Jupyter kernel, can deadlock the child);
+        otherwise each figure is drawn at once in the calling process, so the results
+        are the same either way.
+    max_workers : int, optional
+        Default: the number of CPUs this process may run on.
+
+    Notes
+    -----
+    A worker ends with :func:`os._exit`, so it neither flushes the parent's buffered
+    output nor runs its exit handlers; on Linux it is killed if the parent dies.
+    """
+
+    def __init__(self, *, parallel: bool | None = None, max_workers: int | None = None):
+        if parallel is None:
+            parallel = hasattr(os, "fork") and threading.active_count() == 1
+        self.parallel = bool(parallel)
+        self.max_workers = max_workers or _cpus()
+        self._running: dict[int, tuple[int, Path]] = {}
+        self._failed: list[BaseException | str] = []
+
+    def __enter__(self) -> Self:
+        return self
+
+    def __exit__(self, exc_type, exc, tb) -> None:
+        if exc_type is None:
+            self.wait()
+        else:
+            self.cancel()
+
+    def submit(self, make: Callable[[], Figure], path: str | os.PathLike, *,
+               dpi: float = 150, **savefig_kw) -> None:
+        """Draw ``make()`` into ``path`` (atomically, as :func:`save_figure`)."""
+        target = Path(path)
+        if not self.parallel:
+            save_figure(make(), target, dpi=dpi, **savefig_kw)
+            return
+        while len(self._running) >= self.max_workers:
+            self._reap(block=True)
+        read_end, write_end = os.pipe()
+        parent = os.getpid()
+        pid = os.fork()
+        if pid == 0:  # the worker
+            code = 1
+            try:
+                os.close(read_end)
+                _die_with_parent(parent)
+                save_figure(make(), target, dpi=dpi, **savefig_kw)
+                code = 0
+            except BaseException as exc:  # noqa: BLE001 - reported to the parent, which raises
+                with contextlib.suppress(Exception):
+                    os.write(write_end, _report(exc))
+            finally:
+                os._exit(code)
+        os.close(write_end)
+        self._running[pid] = (read_end, target)
+
+    def _reap(self, *, block: bool) -> None:
+        for pid in list(self._running):
+            done, status = os.waitpid(pid, 0 if block else os.WNOHANG)
+            if done == 0:
+                continue
+            read_end, target = self._running.pop(pid)
+            with os.fdopen(read_end, "rb") as fh:
+                report = fh.read()
+            code = os.waitstatus_to_exitcode(status)
+            if code != 0:
+                self._failed.append(_failure(target, report, code))
+            if block:
+                return
+
+    def wait(self) -> None:
+        """Wait for every figure; raise :class:`FigureError` if one failed."""
+        while self._running:
+            self._reap(block=True)
+        if self._failed:
+            failed, self._failed = self._failed, []
+            first = failed[0]
+            if isinstance(first, BaseException):
+                raise first
+            raise FigureError(f"{len(failed)} figure(s) failed; the first, {first}")
+
+    def cancel(self) -> None:
+        """Kill the workers still running and wait for them; nothing more is written."""
+        for pid in list(self._running):
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(pid, signal.SIGKILL)
+        for pid, (read_end, _) in list(self._running.items()):
+            with contextlib.suppress(ChildProcessError):
+                os.waitpid(pid, 0)
+            os.close(read_end)
+        self._running.clear()
+        self._failed.clear()

@@ -1,0 +1,114 @@
+"""Figures drawn in forked worker processes (bikemodel.core.figures.FigureWorkers)."""
+
+from __future__ import annotations
+
+import os
+import time
+
+import matplotlib
+import pytest
+
+matplotlib.use("Agg")
+
+from bikemodel.core.errors import InputFileError, OutputPathError
+from bikemodel.core.figures import FigureError, FigureWorkers
+
+pytestmark = pytest.mark.skipif(not hasattr(os, "fork"), reason="needs os.fork")
+
+
+def _line_figure(n: int):
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(3, 2))
+    ax.plot(range(n), [k * k for k in range(n)])
+    ax.set_title(f"n = {n}")
+    return fig
+
+
+def test_parallel_and_sequential_write_the_same_files(tmp_path):
+    for mode in (True, False):
+        folder = tmp_path / str(mode)
+        folder.mkdir()
+        with FigureWorkers(parallel=mode, max_workers=2) as workers:
+            for n in (3, 5, 8):
+                workers.submit(lambda n=n: _line_figure(n), folder / f"f{n}.png", dpi=50)
+        assert sorted(p.name for p in folder.iterdir()) == ["f3.png", "f5.png", "f8.png"]
+    for n in (3, 5, 8):
+        assert (tmp_path / "True" / f"f{n}.png").read_bytes() == (
+            tmp_path / "False" / f"f{n}.png").read_bytes()
+
+
+def test_a_failing_figure_is_reported_with_its_traceback(tmp_path):
+    def broken():
+        raise ZeroDivisionError("planted in the figure maker")
+
+    workers = FigureWorkers(parallel=True)
+    workers.submit(lambda: _line_figure(3), tmp_path / "good.png", dpi=50)
+    workers.submit(broken, tmp_path / "bad.png", dpi=50)
+    with pytest.raises(FigureError, match=r"(?s)bad\.png: Traceback.*ZeroDivisionError: planted in the figure maker"):
+        workers.wait()
+    assert (tmp_path / "good.png").is_file()
+    assert not (tmp_path / "bad.png").exists()
+    assert [p.name for p in tmp_path.iterdir()] == ["good.png"]  # no temporary file left
+
+
+def test_user_and_system_errors_come_back_as_themselves(tmp_path):
+    def user_error():
+        raise InputFileError("x.toml: planted")
+
+    def system_error():
+        raise FileNotFoundError(2, "planted", "y.csv")
+
+    (tmp_path / "not-a-folder").write_text("a file where a folder is expected")
+    for make, target, kind, text in (
+            (user_error, tmp_path / "u.png", InputFileError, "^x.toml: planted$"),
+            (system_error, tmp_path / "s.png", FileNotFoundError, "planted: 'y.csv'"),
+            # the atomic writer's own refusal, raised in the worker
+            (lambda: _line_figure(3), tmp_path / "not-a-folder" / "f.png", OutputPathError,
+             r"not-a-folder/f\.png: cannot be written")):
+        workers = FigureWorkers(parallel=True)
+        workers.submit(make, target, dpi=50)
+        with pytest.raises(kind, match=text):
+            workers.wait()
+
+
+def test_cancel_kills_the_workers_before_they_write(tmp_path):
+    def slow():
+        time.sleep(5)
+        return _line_figure(3)
+
+    workers = FigureWorkers(parallel=True)
+    start = time.perf_counter()
+    workers.submit(slow, tmp_path / "late.png", dpi=50)
+    workers.cancel()
+    assert time.perf_counter() - start < 2
+    time.sleep(0.2)
+    assert not any(tmp_path.iterdir())
+    workers.wait()  # nothing left to wait for, no failure recorded
+
+
+def test_an_exception_in_the_block_cancels(tmp_path):
+    def slow():
+        time.sleep(5)
+        return _line_figure(3)
+
+    start = time.perf_counter()
+    with pytest.raises(KeyError), FigureWorkers(parallel=True) as workers:
+        workers.submit(slow, tmp_path / "late.png", dpi=50)
+        raise KeyError("the caller failed")
+    assert time.perf_counter() - start < 2
+    assert not any(tmp_path.iterdir())
+
+
+def test_default_is_sequential_in_a_threaded_process():
+    import threading
+
+    stop = threading.Event()
+    t = threading.Thread(target=stop.wait)
+    t.start()
+    try:
+        assert FigureWorkers().parallel is False
+    finally:
+        stop.set()
+        t.join()
+    assert FigureWorkers().parallel is True
