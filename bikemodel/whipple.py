@@ -131,7 +131,8 @@ class ModelMatrices:
     For the rigid bicycle ``q = (phi, delta)`` and the matrices are 2x2 with
     ``C = K = 0``; for the compliant bicycle ``q = (phi, delta, beta)`` and they are
     3x3 (Doria et al., eq. A1). A leading axis may stack several designs:
-    every field then has shape ``(n_designs, n, n)``.
+    every field then has shape ``(n_designs, n, n)``. The arrays are read-only views
+    (float64); the arrays passed in are not changed.
 
     Attributes
     ----------
@@ -155,6 +156,14 @@ class ModelMatrices:
     K2: np.ndarray
     C: np.ndarray
     K: np.ndarray
+
+    def __post_init__(self) -> None:
+        # Read-only views, as the other records' arrays: a caller cannot change a model
+        # in place, and the caller's own arrays are left writable.
+        for name in ("M", "C1", "K0", "K2", "C", "K"):
+            view = np.asarray(getattr(self, name), dtype=float).view()
+            view.setflags(write=False)
+            object.__setattr__(self, name, view)
 
     @property
     def n_dof(self) -> int:

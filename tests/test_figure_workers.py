@@ -101,6 +101,8 @@ def test_an_exception_in_the_block_cancels(tmp_path):
 
 
 def test_default_is_sequential_in_a_threaded_process():
+    import subprocess
+    import sys
     import threading
 
     stop = threading.Event()
@@ -111,4 +113,19 @@ def test_default_is_sequential_in_a_threaded_process():
     finally:
         stop.set()
         t.join()
-    assert FigureWorkers().parallel is True
+    single = subprocess.run(
+        [sys.executable, "-c", "from bikemodel.core.figures import FigureWorkers; "
+         "print(FigureWorkers().parallel)"], capture_output=True, text=True, check=True)
+    assert single.stdout.strip() == "True"
+
+
+@pytest.mark.parametrize("parallel", [True, False])
+def test_both_modes_report_a_bug_alike(tmp_path, parallel):
+    def broken():
+        raise ZeroDivisionError("planted")
+
+    with pytest.raises(FigureError, match=r"(?s)^1 figure\(s\) failed; the first, b\.png: "
+                                          r"Traceback.*ZeroDivisionError: planted$"):
+        with FigureWorkers(parallel=parallel) as workers:
+            workers.submit(broken, tmp_path / "b.png", dpi=50)
+    assert not any(tmp_path.iterdir())

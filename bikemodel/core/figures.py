@@ -141,7 +141,13 @@ class FigureWorkers:
         """Draw ``make()`` into ``path`` (atomically, as :func:`save_figure`)."""
         target = Path(path)
         if not self.parallel:
-            save_figure(make(), target, dpi=dpi, **savefig_kw)
+            try:
+                save_figure(make(), target, dpi=dpi, **savefig_kw)
+            except BaseException as exc:  # noqa: BLE001 - as a worker's failure would be
+                failure = _failure(target, _report(exc), 1)
+                if isinstance(failure, BaseException):
+                    raise
+                raise FigureError(f"1 figure(s) failed; the first, {failure}") from exc
             return
         while len(self._running) >= self.max_workers:
             self._reap(block=True)
