@@ -167,7 +167,7 @@ def _run(args: argparse.Namespace) -> int:
     from .formats.uff import is_uff_path, save_uff_modes
 
     if args.out is not None and Path(args.out).suffix.lower() != ".csv" \
-            and not is_uff_path(args.out):
+            and not is_uff_path(args.out, writing=True):
         raise DataError(f"--out {args.out}: modes are written as .csv (table) or .uff/.unv "
                         "(UFF 55 shapes)")
     if args.band is not None:
@@ -189,7 +189,7 @@ def _run(args: argparse.Namespace) -> int:
             raise DataError(f"{args.input}: {exc}") from None
     for w in caught:
         print(f"modalid: warning: {w.message}", file=sys.stderr)
-    if args.out is not None and is_uff_path(args.out):
+    if args.out is not None and is_uff_path(args.out, writing=True):
         save_uff_modes(fit, frf, args.out)
     elif args.out is not None:
         with atomic_write(args.out, newline="") as fh:

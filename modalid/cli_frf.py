@@ -145,7 +145,7 @@ def _run(args: argparse.Namespace) -> int:
     out = Path(args.out)
     if out.suffix.lower() not in (".h5", ".hdf5", ".csv", ".uff", ".unv"):
         raise DataError(f"--out {out}: FRF files must end in .h5, .hdf5, .csv, .uff or .unv")
-    if args.uff_binary and not is_uff_path(out):
+    if args.uff_binary and not is_uff_path(out, writing=True):
         raise DataError(f"--uff-binary: --out {out} is not a .uff/.unv file")
     if is_frf_file(Path(args.input)) or (is_uff_path(args.input) and Path(args.input).is_file()
                                          and uff_kind(args.input) == "frf"):
@@ -155,7 +155,7 @@ def _run(args: argparse.Namespace) -> int:
         # integrating to mobility or receptance is undefined at 0 Hz: leave that line out
         frf = frf.band(frf.frequency_hz[1], frf.frequency_hz[-1])
     frf = frf.to_form(args.form)
-    if is_uff_path(out):
+    if is_uff_path(out, writing=True):
         save_uff_frf(frf, out, binary=args.uff_binary)
     else:
         save_frf(frf, out)

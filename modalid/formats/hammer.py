@@ -174,7 +174,7 @@ def load_test(path: str | os.PathLike, *, delimiter: str | None = None,
     Parameters
     ----------
     path : path-like
-        ``*.h5`` / ``*.hdf5`` (HDF5 layout), ``*.csv`` (a CSV manifest), ``*.uff`` / ``*.unv``
+        ``*.h5`` / ``*.hdf5`` (HDF5 layout), ``*.csv`` (a CSV manifest), ``*.uff`` / ``*.unv`` / ``*.ufb``
         (UFF time records, :func:`modalid.formats.uff.load_uff_test`) or a folder holding
         ``manifest.csv``.
     delimiter, decimal : str, optional
@@ -212,12 +212,12 @@ def load_test(path: str | os.PathLike, *, delimiter: str | None = None,
         check_input_file(p, what="CSV manifest", error=DataError)
         with malformed_as(p, DataError):
             return _load_csv(p, delimiter=delimiter, decimal=decimal)
-    if suffix in (".uff", ".unv"):
+    if suffix in (".uff", ".unv", ".ufb"):
         from .uff import load_uff_test
 
         return load_uff_test(p)
     raise DataError(f"{p}: unsupported file type {p.suffix!r} (use .h5, .hdf5, a .csv manifest "
-                    "or a .uff/.unv file of time records)")
+                    "or a .uff/.unv/.ufb file)")
 
 
 def save_test(test: HammerTest, path: str | os.PathLike, *,

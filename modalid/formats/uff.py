@@ -84,6 +84,7 @@ from ..records import AXIS_NAMES, HammerTest, Hit, Measurement, dof_label
 
 __all__ = [
     "UFF_SUFFIXES",
+    "UFF_WRITE_SUFFIXES",
     "UFFGeometry",
     "UFFModes",
     "is_uff_path",
@@ -97,8 +98,11 @@ __all__ = [
     "uff_kind",
 ]
 
-#: File suffixes recognised as UFF (``.unv`` is I-DEAS' name for the same format).
-UFF_SUFFIXES: tuple[str, ...] = (".uff", ".unv")
+#: File suffixes read as UFF (``.unv`` is I-DEAS' name for the same format; ``.ufb`` the
+#: name some systems give files of binary 58b records).
+UFF_SUFFIXES: tuple[str, ...] = (".uff", ".unv", ".ufb")
+#: File suffixes written (ASCII or binary records alike).
+UFF_WRITE_SUFFIXES: tuple[str, ...] = (".uff", ".unv")
 
 #: 58 function types and what they are called in messages.
 FUNCTION_TYPES: dict[int, str] = {
@@ -142,9 +146,9 @@ _INPUT_RE = re.compile(r"^(?P<point>.+?)(?P<dir>[+-][xyz])$")
 _SPACE_LINE = b" " * 74
 
 
-def is_uff_path(path: str | os.PathLike) -> bool:
-    """True if ``path`` ends in ``.uff`` or ``.unv`` (case-insensitive)."""
-    return Path(path).suffix.lower() in UFF_SUFFIXES
+def is_uff_path(path: str | os.PathLike, *, writing: bool = False) -> bool:
+    """True if ``path`` ends in ``.uff``, ``.unv`` or (read only) ``.ufb``, any case."""
+    return Path(path).suffix.lower() in (UFF_WRITE_SUFFIXES if writing else UFF_SUFFIXES)
 
 
 def _pyuff():
@@ -1122,8 +1126,8 @@ def _set58(**fields) -> dict:
 def _write_sets(path: Path, sets: list[dict]) -> Path:
     pyuff = _pyuff()
     path = Path(path)
-    if path.suffix.lower() not in UFF_SUFFIXES:
-        raise DataError(f"{path}: UFF files must end in .uff or .unv, not {path.suffix!r}")
+    if path.suffix.lower() not in UFF_WRITE_SUFFIXES:
+        raise DataError(f"{path}: UFF files are written as .uff or .unv, not {path.suffix!r}")
     with atomic_path(path) as tmp:
         tmp.unlink()      # pyuff appends
         try:
