@@ -552,9 +552,13 @@ class _DOF(NamedTuple):
 
 
 def _dof(node: int, code: int, geo: _Geometry, where: str, what: str,
-         names: dict[int, str], *, is_input: bool) -> _DOF:
+         names: dict[int, str], *, is_input: bool, entity: Any = None) -> _DOF:
     if node <= 0:
-        raise DataError(f"{where}: {what} node is {node}: the record names no DOF")
+        ent = "" if _is_none(entity) else str(entity).strip()
+        # some exporters leave the node at 0 and spell the DOF in the entity name
+        # (".1.Z-"); no convention for that text is documented, so it is not guessed at
+        hint = f" (only the entity name {ent!r}, which is not read as a DOF)" if ent else ""
+        raise DataError(f"{where}: {what} node is {node}: the record names no DOF{hint}")
     if geo.present and node not in geo.nodes:
         raise DataError(f"{where}: {what} node {node} is not in the geometry "
                         "(datasets 15/2411)")
@@ -726,9 +730,11 @@ def _frf_records(p, ft, geo, names, units):
     for r in ft[_FRF]:
         d, where = r.data, r.where(p)
         out = _dof(int(d.get("rsp_node", 0)), int(d.get("rsp_dir", 0)), geo, where,
-                   "response", names, is_input=False)
+                   "response", names, is_input=False,
+                   entity=d.get("rsp_ent_name"))
         inp = _dof(int(d.get("ref_node", 0)), int(d.get("ref_dir", 0)), geo, where,
-                   "reference", names, is_input=True)
+                   "reference", names, is_input=True,
+                   entity=d.get("ref_ent_name"))
         f = _abscissa(d, where, "frequency")
         y = _ordinate(d, where)
         f = f[:y.size]
@@ -762,9 +768,11 @@ def _frf_records(p, ft, geo, names, units):
         d, where = r.data, r.where(p)
         try:
             out = _dof(int(d.get("rsp_node", 0)), int(d.get("rsp_dir", 0)), geo, where,
-                       "response", names, is_input=False)
+                       "response", names, is_input=False,
+                       entity=d.get("rsp_ent_name"))
             inp = _dof(int(d.get("ref_node", 0)), int(d.get("ref_dir", 0)), geo, where,
-                       "reference", names, is_input=True)
+                       "reference", names, is_input=True,
+                       entity=d.get("ref_ent_name"))
         except DataError:
             continue      # a coherence of something we do not read (e.g. multiple coherence)
         y = np.real(_ordinate(d, where))
@@ -783,7 +791,8 @@ def _spectra_records(p, ft, geo, names, units):
     for r in ft.get(_AUTO, []):
         d, where = r.data, r.where(p)
         node, code = int(d.get("rsp_node", 0)), int(d.get("rsp_dir", 0))
-        dof = _dof(node, code, geo, where, "response", names, is_input=False)
+        dof = _dof(node, code, geo, where, "response", names, is_input=False,
+                   entity=d.get("rsp_ent_name"))
         y = np.real(_ordinate(d, where))
         autos[dof.label] = (dof, y, r)
     pairs = {}
@@ -791,9 +800,11 @@ def _spectra_records(p, ft, geo, names, units):
     for r in ft[_CROSS]:
         d, where = r.data, r.where(p)
         out = _dof(int(d.get("rsp_node", 0)), int(d.get("rsp_dir", 0)), geo, where,
-                   "response", names, is_input=False)
+                   "response", names, is_input=False,
+                   entity=d.get("rsp_ent_name"))
         inp = _dof(int(d.get("ref_node", 0)), int(d.get("ref_dir", 0)), geo, where,
-                   "reference", names, is_input=True)
+                   "reference", names, is_input=True,
+                   entity=d.get("ref_ent_name"))
         f = _abscissa(d, where, "frequency")
         y = np.asarray(_ordinate(d, where), dtype=complex)
         f = f[:y.size]
@@ -966,7 +977,8 @@ def load_uff_test(path: str | os.PathLike) -> HammerTest:
             raise DataError(f"{where}: time record not uniformly sampled")
         if is_force(d):
             _, fac = _axis_quantity(d, "ordinate", units, ("force",), where, "force record")
-            exc = _dof(node, code, geo, where, "hammer (response)", names, is_input=True)
+            exc = _dof(node, code, geo, where, "hammer (response)", names, is_input=True,
+                       entity=d.get("rsp_ent_name"))
             hits.append({"exc": exc, "force": y * fac, "t0": float(t[0]), "dt": dt,
                          "n": y.size, "rec": r, "resp": []})
             continue
@@ -982,7 +994,8 @@ def load_uff_test(path: str | os.PathLike) -> HammerTest:
                             f"{h['rec'].number} ({y.size} samples every {dt:g} s from "
                             f"{t[0]:g} s, against {h['n']} every {h['dt']:g} s from "
                             f"{h['t0']:g} s)")
-        dof = _dof(node, code, geo, where, "response", names, is_input=False)
+        dof = _dof(node, code, geo, where, "response", names, is_input=False,
+                   entity=d.get("rsp_ent_name"))
         chan = str(d.get("rsp_ent_name", "")).strip()
         h["resp"].append((dof, chan, y * fac, r))
     groups: dict[tuple[str, str], dict] = {}
