@@ -207,6 +207,46 @@ def test_local_displacement_systems_rotate_the_directions(tmp_path):
     assert frf.output_labels == ("2:-y",)
 
 
+def _cs2420(labels, matrices) -> dict:
+    return {"type": 2420, "Part_UID": 1, "Part_Name": "part", "CS_sys_labels": labels,
+            "CS_types": [0] * len(labels), "CS_colors": [8] * len(labels),
+            "CS_names": [f"CS{k}" for k in labels], "CS_matrices": matrices}
+
+
+def test_dataset_2420_systems_whose_rotation_is_unambiguous(tmp_path):
+    # as Test.Lab writes them: one system per node; system 7 turns x and z over (a
+    # symmetric rotation, read alike whether its rows or its columns are the local axes),
+    # with its origin at x = 0.5 m; system 8 is the global one
+    flip = np.vstack([np.diag([-1.0, 1.0, -1.0]), [0.5, 0.0, 0.0]])
+    same = np.vstack([np.eye(3), np.zeros(3)])
+    sets = [_cs2420([7, 8], [flip, same]),
+            _nodes(2, def_cs=[7, 8], disp_cs=[7, 8], x=[0.1, 0.2], z=[0.3, 0.0]),
+            _rec58(rsp=(1, 3), ref=(2, 1))]
+    frf = uff.load_uff_frf(_write(tmp_path / "cs.uff", sets))
+    np.testing.assert_allclose(frf.output_coordinates[0], [0.4, 0.0, -0.3], atol=1e-12)
+    np.testing.assert_allclose(frf.output_directions[0], [0, 0, -1], atol=1e-12)
+    assert frf.output_labels == ("1:-z",) and frf.input_labels == ("2+x",)
+    assert frf.points["2"] == (0.2, 0.0, 0.0)
+
+
+@pytest.mark.parametrize("case", ["rotation", "not-a-rotation", "cylindrical", "twice"])
+def test_dataset_2420_systems_refused_in_one_line(tmp_path, case):
+    c, s = np.cos(0.3), np.sin(0.3)
+    turn = np.array([[1, 0, 0], [0, c, -s], [0, s, c], [0, 0, 0]])   # about x: R != R.T
+    cs = {"rotation": _cs2420([1], [turn]),
+          "not-a-rotation": _cs2420([1], [np.vstack([2 * np.eye(3), np.zeros(3)])]),
+          "cylindrical": {**_cs2420([1], [np.vstack([np.eye(3), np.zeros(3)])]),
+                          "CS_types": [1]},
+          "twice": _cs2420([1, 1], [np.vstack([np.eye(3), np.zeros(3)])] * 2)}[case]
+    path = _write(tmp_path / "cs.uff", [cs, _nodes(1, disp_cs=[1]), _rec58(rsp=(1, 3),
+                                                                           ref=(1, 3))])
+    msg = _message(path)
+    assert "record 1 (dataset 2420): coordinate system 1" in msg
+    assert {"rotation": "rows or its columns as the local axes); not supported",
+            "not-a-rotation": "are not a rotation", "cylindrical": "is of type 1",
+            "twice": "is also defined by record 1"}[case] in msg
+
+
 # ------------------------------------------------------------------ validation: one line, file and record
 
 def _message(path: Path, loader=uff.load_uff_frf) -> str:

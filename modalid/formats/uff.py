@@ -8,7 +8,7 @@ Dewesoft, m+p, ARTeMIS, OROS, HBM catman ...). A file is a sequence of *records*
   (function type 4), auto and cross spectra (2, 3: turned into H1 = G_xf / G_ff), coherence
   (6, attached to the FRF of the same DOF pair) and time responses (1: force and
   acceleration records of a hammer test);
-- **15 / 2411** (nodes), **18** (coordinate systems), **82** (trace lines), **164**
+- **15 / 2411** (nodes), **18 / 2420** (coordinate systems), **82** (trace lines), **164**
   (units): the geometry, the local coordinate systems the node directions refer to, the
   mesh lines and the unit system;
 - **55** (data at nodes) for mode shapes, written with the geometry so that the shapes open
@@ -39,7 +39,9 @@ Conventions
 - **Frame.** The UFF global frame is taken as the test's frame (no axis is renamed). Node
   coordinates defined in a local system (15/2411 ``def_cs``) and directions measured in a
   local displacement system (``disp_cs``) are transformed to the global frame with the
-  cartesian systems of dataset 18; other system types are refused.
+  cartesian systems of dataset 18, or of dataset 2420 when their rotation is symmetric
+  (identity, 180-degree turns: the dataset does not say whether its matrix rows or
+  columns are the local axes, and readers differ); other systems are refused.
 - **Units.** SI on load. The units label of an axis (records 8-10 of a 58) takes
   precedence (``m/s^2``, ``g``, ``mm/s^2``, ``in/s^2``, ``m/s``, ``mm``, ``N``, ``lbf``,
   ``kN``, ``Hz``, ``rad/s``, ``s``, ``ms``; FRF labels such as ``(m/s^2)/N``, ``g/N`` or
@@ -440,16 +442,63 @@ class _Geometry:
             return np.eye(3)
         if cs not in self.systems:
             raise DataError(f"{where}: node {node} measures in coordinate system {cs}, "
-                            "which no dataset 18 defines")
+                            "which no dataset 18 or 2420 defines")
         return self.systems[cs][1]
+
+
+def _systems_2420(path: Path, r: _Record, units: _Units) -> dict:
+    """The cartesian systems of a dataset 2420 record whose rotation is unambiguous.
+
+    Its 4 x 3 "transformation matrix" (rows 1-3 a rotation, row 4 the origin) is not
+    defined further by the dataset's description, and readers disagree: sdynpy takes the
+    rows as the local axes in global coordinates, while the LMS Test.Lab export found
+    (tests/data/vendor_uff/README.md) only makes sense with the columns. So a system is
+    read only when both readings agree, i.e. when its rotation is symmetric (the identity,
+    or the 180-degree turns such as x -> -x, z -> -z that test systems often use).
+    """
+    d = r.data
+    out: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+    labels = [int(x) for x in d.get("CS_sys_labels", [])]
+    types = [int(x) for x in d.get("CS_types", [])]
+    mats = list(d.get("CS_matrices", []))
+    if not (len(labels) == len(types) == len(mats)):
+        raise DataError(f"{r.where(path)}: truncated coordinate system table")
+    for cs, ctype, m in zip(labels, types, mats, strict=True):
+        m = np.asarray(m, dtype=float)
+        if ctype != 0:
+            raise DataError(f"{r.where(path)}: coordinate system {cs} is of type {ctype}; "
+                            "only cartesian (0) systems are supported")
+        if m.shape != (4, 3) or not np.all(np.isfinite(m)):
+            raise DataError(f"{r.where(path)}: coordinate system {cs}: its transformation "
+                            "matrix is not 4 x 3 finite numbers")
+        R = m[:3]
+        if not (np.allclose(R.T @ R, np.eye(3), rtol=0, atol=1e-5)
+                and np.linalg.det(R) > 0):
+            raise DataError(f"{r.where(path)}: coordinate system {cs}: rows 1-3 of its "
+                            "transformation matrix are not a rotation")
+        if not np.allclose(R, R.T, rtol=0, atol=1e-6):
+            raise DataError(f"{r.where(path)}: coordinate system {cs} rotates the axes in a "
+                            "way its matrix does not define unambiguously (readers take its "
+                            "rows or its columns as the local axes); not supported: use "
+                            "dataset 18 or global coordinates")
+        if cs in out:
+            raise DataError(f"{r.where(path)}: coordinate system {cs} is also defined by "
+                            f"record {r.number}")
+        out[cs] = (m[3] / units.length, (R + R.T) / 2)
+    return out
 
 
 def _systems(path: Path, records: list[_Record], units: _Units) -> dict:
     systems: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+    first: dict[int, int] = {}
     for r in records:
         if r.dataset == 2420:
-            raise DataError(f"{r.where(path)}: coordinate systems of dataset 2420 are not "
-                            "supported (use dataset 18 or global coordinates)")
+            for cs, sys_ in _systems_2420(path, r, units).items():
+                if cs in systems:
+                    raise DataError(f"{r.where(path)}: coordinate system {cs} is also "
+                                    f"defined by record {first[cs]}")
+                systems[cs], first[cs] = sys_, r.number
+            continue
         if r.dataset != 18:
             continue
         d = r.data
@@ -471,7 +520,11 @@ def _systems(path: Path, records: list[_Record], units: _Units) -> dict:
                 raise DataError(f"{r.where(path)}: coordinate system {cs} is degenerate "
                                 "(its x point or xz-plane point lies on its origin or x axis)")
             ex, ey = ex / np.linalg.norm(ex), ey / np.linalg.norm(ey)
+            if cs in systems:
+                raise DataError(f"{r.where(path)}: coordinate system {cs} is also defined by "
+                                f"record {first[cs]}")
             systems[cs] = (o / units.length, np.column_stack([ex, ey, np.cross(ex, ey)]))
+            first[cs] = r.number
     return systems
 
 
@@ -501,7 +554,7 @@ def _geometry(path: Path, records: list[_Record], units: _Units) -> _Geometry:
             if cs:
                 if cs not in systems:
                     raise DataError(f"{r.where(path)}: node {n} is defined in coordinate "
-                                    f"system {cs}, which no dataset 18 defines")
+                                    f"system {cs}, which no dataset 18 or 2420 defines")
                 o, R = systems[cs]
                 p = o + R @ p
             if n in nodes and not np.allclose(nodes[n], p, rtol=0, atol=1e-9):
@@ -627,9 +680,10 @@ def load_uff_geometry(path: str | os.PathLike) -> UFFGeometry:
     Raises
     ------
     DataError
-        No nodes (15/2411), a local system that is not cartesian or not defined in the
-        global one, a system no dataset 18 defines, a node defined twice at two places,
-        a trace line naming an unknown node.
+        No nodes (15/2411), a local system that is not cartesian, not defined in the
+        global one or (2420) not a symmetric rotation, a system no dataset 18 or 2420
+        defines or two define, a node defined twice at two places, a trace line naming
+        an unknown node.
     """
     p = Path(path)
     records = _read_records(p, types=(15, 18, 82, 164, 2411, 2420))
