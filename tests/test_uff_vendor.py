@@ -11,6 +11,8 @@ from __future__ import annotations
 import json
 import re
 import shutil
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -258,6 +260,19 @@ def test_refused_in_one_line_with_exit_status_2(name, tmp_path, capsys):
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and message in err and str(path) in err
     assert "Traceback" not in err and not out.exists()
+
+
+def test_console_script_exit_status_on_a_vendor_file(tmp_path):
+    # the real process, not main(): what a shell sees
+    exe = shutil.which("modalid")
+    argv = [exe] if exe else [sys.executable, "-m", "modalid.cli"]
+    path = tmp_path / "uffjl_polytec_spectrum.unv"
+    shutil.copyfile(DATA / path.name, path)
+    proc = subprocess.run([*argv, "fit", str(path)], capture_output=True, text=True,
+                          timeout=120, check=False)
+    assert proc.returncode == 2 and proc.stdout == ""
+    assert proc.stderr.startswith("modalid: error: ") and len(proc.stderr.splitlines()) == 1
+    assert "spectrum (12) x1); not supported" in proc.stderr
 
 
 def test_every_bundled_file_is_covered():
