@@ -8,7 +8,7 @@ Dewesoft, m+p, ARTeMIS, OROS, HBM catman ...). A file is a sequence of *records*
   (function type 4), auto and cross spectra (2, 3: turned into H1 = G_xf / G_ff), coherence
   (6, attached to the FRF of the same DOF pair) and time responses (1: force and
   acceleration records of a hammer test);
-- **15 / 2411** (nodes), **18** (coordinate systems), **82** (trace lines), **164**
+- **15 / 2411** (nodes), **18 / 2420** (coordinate systems), **82** (trace lines), **164**
   (units): the geometry, the local coordinate systems the node directions refer to, the
   mesh lines and the unit system;
 - **55** (data at nodes) for mode shapes, written with the geometry so that the shapes open
@@ -39,7 +39,9 @@ Conventions
 - **Frame.** The UFF global frame is taken as the test's frame (no axis is renamed). Node
   coordinates defined in a local system (15/2411 ``def_cs``) and directions measured in a
   local displacement system (``disp_cs``) are transformed to the global frame with the
-  cartesian systems of dataset 18; other system types are refused.
+  cartesian systems of dataset 18, or of dataset 2420 when their rotation is symmetric
+  (identity, 180-degree turns: the dataset does not say whether its matrix rows or
+  columns are the local axes, and readers differ); other systems are refused.
 - **Units.** SI on load. The units label of an axis (records 8-10 of a 58) takes
   precedence (``m/s^2``, ``g``, ``mm/s^2``, ``in/s^2``, ``m/s``, ``mm``, ``N``, ``lbf``,
   ``kN``, ``Hz``, ``rad/s``, ``s``, ``ms``; FRF labels such as ``(m/s^2)/N``, ``g/N`` or
@@ -84,6 +86,7 @@ from ..records import AXIS_NAMES, HammerTest, Hit, Measurement, dof_label
 
 __all__ = [
     "UFF_SUFFIXES",
+    "UFF_WRITE_SUFFIXES",
     "UFFGeometry",
     "UFFModes",
     "is_uff_path",
@@ -97,8 +100,11 @@ __all__ = [
     "uff_kind",
 ]
 
-#: File suffixes recognised as UFF (``.unv`` is I-DEAS' name for the same format).
-UFF_SUFFIXES: tuple[str, ...] = (".uff", ".unv")
+#: File suffixes read as UFF (``.unv`` is I-DEAS' name for the same format; ``.ufb`` the
+#: name some systems give files of binary 58b records).
+UFF_SUFFIXES: tuple[str, ...] = (".uff", ".unv", ".ufb")
+#: File suffixes written (ASCII or binary records alike).
+UFF_WRITE_SUFFIXES: tuple[str, ...] = (".uff", ".unv")
 
 #: 58 function types and what they are called in messages.
 FUNCTION_TYPES: dict[int, str] = {
@@ -142,9 +148,9 @@ _INPUT_RE = re.compile(r"^(?P<point>.+?)(?P<dir>[+-][xyz])$")
 _SPACE_LINE = b" " * 74
 
 
-def is_uff_path(path: str | os.PathLike) -> bool:
-    """True if ``path`` ends in ``.uff`` or ``.unv`` (case-insensitive)."""
-    return Path(path).suffix.lower() in UFF_SUFFIXES
+def is_uff_path(path: str | os.PathLike, *, writing: bool = False) -> bool:
+    """True if ``path`` ends in ``.uff``, ``.unv`` or (read only) ``.ufb``, any case."""
+    return Path(path).suffix.lower() in (UFF_WRITE_SUFFIXES if writing else UFF_SUFFIXES)
 
 
 def _pyuff():
@@ -436,16 +442,63 @@ class _Geometry:
             return np.eye(3)
         if cs not in self.systems:
             raise DataError(f"{where}: node {node} measures in coordinate system {cs}, "
-                            "which no dataset 18 defines")
+                            "which no dataset 18 or 2420 defines")
         return self.systems[cs][1]
+
+
+def _systems_2420(path: Path, r: _Record, units: _Units) -> dict:
+    """The cartesian systems of a dataset 2420 record whose rotation is unambiguous.
+
+    Its 4 x 3 "transformation matrix" (rows 1-3 a rotation, row 4 the origin) is not
+    defined further by the dataset's description, and readers disagree: sdynpy takes the
+    rows as the local axes in global coordinates, while the LMS Test.Lab export found
+    (tests/data/vendor_uff/README.md) only makes sense with the columns. So a system is
+    read only when both readings agree, i.e. when its rotation is symmetric (the identity,
+    or the 180-degree turns such as x -> -x, z -> -z that test systems often use).
+    """
+    d = r.data
+    out: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+    labels = [int(x) for x in d.get("CS_sys_labels", [])]
+    types = [int(x) for x in d.get("CS_types", [])]
+    mats = list(d.get("CS_matrices", []))
+    if not (len(labels) == len(types) == len(mats)):
+        raise DataError(f"{r.where(path)}: truncated coordinate system table")
+    for cs, ctype, m in zip(labels, types, mats, strict=True):
+        m = np.asarray(m, dtype=float)
+        if ctype != 0:
+            raise DataError(f"{r.where(path)}: coordinate system {cs} is of type {ctype}; "
+                            "only cartesian (0) systems are supported")
+        if m.shape != (4, 3) or not np.all(np.isfinite(m)):
+            raise DataError(f"{r.where(path)}: coordinate system {cs}: its transformation "
+                            "matrix is not 4 x 3 finite numbers")
+        R = m[:3]
+        if not (np.allclose(R.T @ R, np.eye(3), rtol=0, atol=1e-5)
+                and np.linalg.det(R) > 0):
+            raise DataError(f"{r.where(path)}: coordinate system {cs}: rows 1-3 of its "
+                            "transformation matrix are not a rotation")
+        if not np.allclose(R, R.T, rtol=0, atol=1e-6):
+            raise DataError(f"{r.where(path)}: coordinate system {cs} rotates the axes in a "
+                            "way its matrix does not define unambiguously (readers take its "
+                            "rows or its columns as the local axes); not supported: use "
+                            "dataset 18 or global coordinates")
+        if cs in out:
+            raise DataError(f"{r.where(path)}: coordinate system {cs} is also defined by "
+                            f"record {r.number}")
+        out[cs] = (m[3] / units.length, (R + R.T) / 2)
+    return out
 
 
 def _systems(path: Path, records: list[_Record], units: _Units) -> dict:
     systems: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+    first: dict[int, int] = {}
     for r in records:
         if r.dataset == 2420:
-            raise DataError(f"{r.where(path)}: coordinate systems of dataset 2420 are not "
-                            "supported (use dataset 18 or global coordinates)")
+            for cs, sys_ in _systems_2420(path, r, units).items():
+                if cs in systems:
+                    raise DataError(f"{r.where(path)}: coordinate system {cs} is also "
+                                    f"defined by record {first[cs]}")
+                systems[cs], first[cs] = sys_, r.number
+            continue
         if r.dataset != 18:
             continue
         d = r.data
@@ -467,7 +520,11 @@ def _systems(path: Path, records: list[_Record], units: _Units) -> dict:
                 raise DataError(f"{r.where(path)}: coordinate system {cs} is degenerate "
                                 "(its x point or xz-plane point lies on its origin or x axis)")
             ex, ey = ex / np.linalg.norm(ex), ey / np.linalg.norm(ey)
+            if cs in systems:
+                raise DataError(f"{r.where(path)}: coordinate system {cs} is also defined by "
+                                f"record {first[cs]}")
             systems[cs] = (o / units.length, np.column_stack([ex, ey, np.cross(ex, ey)]))
+            first[cs] = r.number
     return systems
 
 
@@ -497,7 +554,7 @@ def _geometry(path: Path, records: list[_Record], units: _Units) -> _Geometry:
             if cs:
                 if cs not in systems:
                     raise DataError(f"{r.where(path)}: node {n} is defined in coordinate "
-                                    f"system {cs}, which no dataset 18 defines")
+                                    f"system {cs}, which no dataset 18 or 2420 defines")
                 o, R = systems[cs]
                 p = o + R @ p
             if n in nodes and not np.allclose(nodes[n], p, rtol=0, atol=1e-9):
@@ -548,9 +605,13 @@ class _DOF(NamedTuple):
 
 
 def _dof(node: int, code: int, geo: _Geometry, where: str, what: str,
-         names: dict[int, str], *, is_input: bool) -> _DOF:
+         names: dict[int, str], *, is_input: bool, entity: Any = None) -> _DOF:
     if node <= 0:
-        raise DataError(f"{where}: {what} node is {node}: the record names no DOF")
+        ent = "" if _is_none(entity) else str(entity).strip()
+        # some exporters leave the node at 0 and spell the DOF in the entity name
+        # (".1.Z-"); no convention for that text is documented, so it is not guessed at
+        hint = f" (only the entity name {ent!r}, which is not read as a DOF)" if ent else ""
+        raise DataError(f"{where}: {what} node is {node}: the record names no DOF{hint}")
     if geo.present and node not in geo.nodes:
         raise DataError(f"{where}: {what} node {node} is not in the geometry "
                         "(datasets 15/2411)")
@@ -619,9 +680,10 @@ def load_uff_geometry(path: str | os.PathLike) -> UFFGeometry:
     Raises
     ------
     DataError
-        No nodes (15/2411), a local system that is not cartesian or not defined in the
-        global one, a system no dataset 18 defines, a node defined twice at two places,
-        a trace line naming an unknown node.
+        No nodes (15/2411), a local system that is not cartesian, not defined in the
+        global one or (2420) not a symmetric rotation, a system no dataset 18 or 2420
+        defines or two define, a node defined twice at two places, a trace line naming
+        an unknown node.
     """
     p = Path(path)
     records = _read_records(p, types=(15, 18, 82, 164, 2411, 2420))
@@ -722,9 +784,11 @@ def _frf_records(p, ft, geo, names, units):
     for r in ft[_FRF]:
         d, where = r.data, r.where(p)
         out = _dof(int(d.get("rsp_node", 0)), int(d.get("rsp_dir", 0)), geo, where,
-                   "response", names, is_input=False)
+                   "response", names, is_input=False,
+                   entity=d.get("rsp_ent_name"))
         inp = _dof(int(d.get("ref_node", 0)), int(d.get("ref_dir", 0)), geo, where,
-                   "reference", names, is_input=True)
+                   "reference", names, is_input=True,
+                   entity=d.get("ref_ent_name"))
         f = _abscissa(d, where, "frequency")
         y = _ordinate(d, where)
         f = f[:y.size]
@@ -758,9 +822,11 @@ def _frf_records(p, ft, geo, names, units):
         d, where = r.data, r.where(p)
         try:
             out = _dof(int(d.get("rsp_node", 0)), int(d.get("rsp_dir", 0)), geo, where,
-                       "response", names, is_input=False)
+                       "response", names, is_input=False,
+                       entity=d.get("rsp_ent_name"))
             inp = _dof(int(d.get("ref_node", 0)), int(d.get("ref_dir", 0)), geo, where,
-                       "reference", names, is_input=True)
+                       "reference", names, is_input=True,
+                       entity=d.get("ref_ent_name"))
         except DataError:
             continue      # a coherence of something we do not read (e.g. multiple coherence)
         y = np.real(_ordinate(d, where))
@@ -779,7 +845,8 @@ def _spectra_records(p, ft, geo, names, units):
     for r in ft.get(_AUTO, []):
         d, where = r.data, r.where(p)
         node, code = int(d.get("rsp_node", 0)), int(d.get("rsp_dir", 0))
-        dof = _dof(node, code, geo, where, "response", names, is_input=False)
+        dof = _dof(node, code, geo, where, "response", names, is_input=False,
+                   entity=d.get("rsp_ent_name"))
         y = np.real(_ordinate(d, where))
         autos[dof.label] = (dof, y, r)
     pairs = {}
@@ -787,9 +854,11 @@ def _spectra_records(p, ft, geo, names, units):
     for r in ft[_CROSS]:
         d, where = r.data, r.where(p)
         out = _dof(int(d.get("rsp_node", 0)), int(d.get("rsp_dir", 0)), geo, where,
-                   "response", names, is_input=False)
+                   "response", names, is_input=False,
+                   entity=d.get("rsp_ent_name"))
         inp = _dof(int(d.get("ref_node", 0)), int(d.get("ref_dir", 0)), geo, where,
-                   "reference", names, is_input=True)
+                   "reference", names, is_input=True,
+                   entity=d.get("ref_ent_name"))
         f = _abscissa(d, where, "frequency")
         y = np.asarray(_ordinate(d, where), dtype=complex)
         f = f[:y.size]
@@ -962,7 +1031,8 @@ def load_uff_test(path: str | os.PathLike) -> HammerTest:
             raise DataError(f"{where}: time record not uniformly sampled")
         if is_force(d):
             _, fac = _axis_quantity(d, "ordinate", units, ("force",), where, "force record")
-            exc = _dof(node, code, geo, where, "hammer (response)", names, is_input=True)
+            exc = _dof(node, code, geo, where, "hammer (response)", names, is_input=True,
+                       entity=d.get("rsp_ent_name"))
             hits.append({"exc": exc, "force": y * fac, "t0": float(t[0]), "dt": dt,
                          "n": y.size, "rec": r, "resp": []})
             continue
@@ -978,7 +1048,8 @@ def load_uff_test(path: str | os.PathLike) -> HammerTest:
                             f"{h['rec'].number} ({y.size} samples every {dt:g} s from "
                             f"{t[0]:g} s, against {h['n']} every {h['dt']:g} s from "
                             f"{h['t0']:g} s)")
-        dof = _dof(node, code, geo, where, "response", names, is_input=False)
+        dof = _dof(node, code, geo, where, "response", names, is_input=False,
+                   entity=d.get("rsp_ent_name"))
         chan = str(d.get("rsp_ent_name", "")).strip()
         h["resp"].append((dof, chan, y * fac, r))
     groups: dict[tuple[str, str], dict] = {}
@@ -1122,8 +1193,8 @@ def _set58(**fields) -> dict:
 def _write_sets(path: Path, sets: list[dict]) -> Path:
     pyuff = _pyuff()
     path = Path(path)
-    if path.suffix.lower() not in UFF_SUFFIXES:
-        raise DataError(f"{path}: UFF files must end in .uff or .unv, not {path.suffix!r}")
+    if path.suffix.lower() not in UFF_WRITE_SUFFIXES:
+        raise DataError(f"{path}: UFF files are written as .uff or .unv, not {path.suffix!r}")
     with atomic_path(path) as tmp:
         tmp.unlink()      # pyuff appends
         try:
