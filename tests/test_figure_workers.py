@@ -113,9 +113,9 @@ def test_default_is_sequential_in_a_threaded_process():
     finally:
         stop.set()
         t.join()
-    single = subprocess.run(
-        [sys.executable, "-c", "from bikemodel.core.figures import FigureWorkers; "
-         "print(FigureWorkers().parallel)"], capture_output=True, text=True, check=True)
+    code = "from bikemodel.core.figures import FigureWorkers; print(FigureWorkers().parallel)"
+    single = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                            check=True)
     assert single.stdout.strip() == "True"
 
 
@@ -124,8 +124,7 @@ def test_both_modes_report_a_bug_alike(tmp_path, parallel):
     def broken():
         raise ZeroDivisionError("planted")
 
-    with pytest.raises(FigureError, match=r"(?s)^1 figure\(s\) failed; the first, b\.png: "
-                                          r"Traceback.*ZeroDivisionError: planted$"):
-        with FigureWorkers(parallel=parallel) as workers:
-            workers.submit(broken, tmp_path / "b.png", dpi=50)
+    expected = r"(?s)^1 figure\(s\) failed; the first, b\.png: Traceback.*ZeroDivisionError: planted$"
+    with pytest.raises(FigureError, match=expected), FigureWorkers(parallel=parallel) as workers:
+        workers.submit(broken, tmp_path / "b.png", dpi=50)
     assert not any(tmp_path.iterdir())

@@ -143,7 +143,7 @@ class FigureWorkers:
         if not self.parallel:
             try:
                 save_figure(make(), target, dpi=dpi, **savefig_kw)
-            except BaseException as exc:  # noqa: BLE001 - as a worker's failure would be
+            except BaseException as exc:  # reported as a worker's failure would be
                 failure = _failure(target, _report(exc), 1)
                 if isinstance(failure, BaseException):
                     raise
