@@ -318,6 +318,17 @@ def test_mixed_units_are_refused(tmp_path):
         _nodes(1), _rec58(ordinate_axis_units_lab="V")]))
 
 
+@pytest.mark.parametrize("binary", [False, True])
+def test_a_real_valued_frf_is_refused(tmp_path, binary):
+    # e.g. UFFFiles.jl's dataset58_case1_ascii.unv stores a complex FRF as 2n reals: read
+    # as an FRF it would be fitted as nonsense with exit status 0
+    rec = _rec58(data=np.linspace(1, 2, 8), ord_data_type=4, binary=int(binary))
+    path = _write(tmp_path / "real.uff", [_nodes(1), rec])
+    msg = _message(path)
+    assert f"record 2 (dataset {'58b' if binary else '58'})" in msg
+    assert "FRF with real ordinates (ordinate data type 4)" in msg
+
+
 def test_reference_dof_missing_from_the_geometry(tmp_path):
     path = _write(tmp_path / "ref.uff", [_nodes(2), _rec58(rsp=(2, 2), ref=(7, 2))])
     msg = _message(path)

@@ -791,6 +791,12 @@ def _frf_records(p, ft, geo, names, units):
                    entity=d.get("ref_ent_name"))
         f = _abscissa(d, where, "frequency")
         y = _ordinate(d, where)
+        if int(d.get("ord_data_type", 6)) in (2, 4) or not np.iscomplexobj(y):
+            # a measured FRF is complex; real ordinates are a magnitude, a real part, or
+            # complex pairs stored as reals: none of which can be fitted as an FRF
+            raise DataError(f"{where}: FRF with real ordinates (ordinate data type "
+                            f"{d.get('ord_data_type')}): only complex FRFs (types 5, 6) are "
+                            "supported")
         f = f[:y.size]
         label = d.get("ordinate_axis_units_lab", "NONE")
         compound = None if _is_none(label) else _frf_label(label)
