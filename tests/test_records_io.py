@@ -219,16 +219,30 @@ def test_csv_missing_column_and_unknown_unit(csv_folder):
     df.drop(columns="az [m/s^2]").to_csv(f, index=False)
     with pytest.raises(DataError, match=r"W03_W01\+y_h1\.csv: missing column\(s\) \['az'\]"):
         load_test(csv_folder)
-    df.rename(columns={"az [m/s^2]": "az [ft/s^2]"}).to_csv(f, index=False)
-    with pytest.raises(DataError, match=r"column 'az \[ft/s\^2\]': unknown acceleration unit "
-                                        r"'ft/s\^2'"):
+    df.rename(columns={"az [m/s^2]": "az [m/s^3]"}).to_csv(f, index=False)  # a jerk
+    with pytest.raises(DataError, match=r"column 'az \[m/s\^3\]': unknown acceleration unit "
+                                        r"'m/s\^3'"):
         load_test(csv_folder)
-    df.rename(columns={"force [N]": "force [kgf]"}).to_csv(f, index=False)
-    with pytest.raises(DataError, match=r"column 'force \[kgf\]': unknown force unit 'kgf'"):
+    df.rename(columns={"force [N]": "force [kg]"}).to_csv(f, index=False)  # a mass
+    with pytest.raises(DataError, match=r"column 'force \[kg\]': unknown force unit 'kg'"):
         load_test(csv_folder)
     df.rename(columns={"force [N]": "force"}).to_csv(f, index=False)
     with pytest.raises(DataError, match=r"column header 'force' does not read 'name \[unit\]'"):
         load_test(csv_folder)
+
+
+def test_csv_units_of_any_spelling_are_converted_by_their_dimensions(csv_folder):
+    f = csv_folder / HIT
+    df = pd.read_csv(f, dtype=str)
+    ref = load_test(csv_folder).measurement("W03", "W01+y").hits[0]
+    ft, kgf = 0.3048, 9.80665
+    df = df.rename(columns={"az [m/s^2]": "az [ft/s^2]", "force [N]": "force [kgf]"})
+    df["az [ft/s^2]"] = (df["az [ft/s^2]"].astype(float) / ft).map(repr)
+    df["force [kgf]"] = (df["force [kgf]"].astype(float) / kgf).map(repr)
+    df.to_csv(f, index=False)
+    hit = load_test(csv_folder).measurement("W03", "W01+y").hits[0]
+    assert_allclose(hit.force, ref.force, rtol=1e-14)
+    assert_allclose(hit.response, ref.response, rtol=1e-14, atol=1e-300)
 
 
 def test_csv_force_without_impact(csv_folder):
@@ -378,8 +392,8 @@ def test_bad_input_through_the_cli(small_test, tmp_path, capsys, fmt):
     else:
         path = save_test(small_test, tmp_path / "t.h5")
         with h5py.File(path, "r+") as f:
-            f[f"{G_PATH}/ay"].attrs["units"] = "ft/s^2"
-        expect = rf"t\.h5:/{G}/ay: unknown acceleration unit 'ft/s\^2'"
+            f[f"{G_PATH}/ay"].attrs["units"] = "m/s^3"
+        expect = rf"t\.h5:/{G}/ay: unknown acceleration unit 'm/s\^3'"
     assert main(["fit", str(path)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and re.search(expect, err[0]), err

@@ -173,6 +173,21 @@ def test_mobility_in_mm_per_s_reads_as_mobility(tmp_path):
     np.testing.assert_allclose(frf.H[0, 0], y * 1e-3 / 4.4482216152605)
 
 
+@pytest.mark.parametrize(("label", "form", "factor"), [
+    ("m/(s^2 N)", "accelerance", 1.0), ("1/kg", "accelerance", 1.0),
+    ("G/N", "accelerance", 9.80665), ("m s^-2 N^-1", "accelerance", 1.0),
+    ("in/s^2/lbf", "accelerance", 0.0254 / 4.4482216152605), ("s/kg", "mobility", 1.0),
+    ("um/N", "receptance", 1e-6)])
+def test_compound_labels_of_any_spelling_are_read_by_their_dimensions(tmp_path, label, form,
+                                                                      factor):
+    y = np.ones(8) * (0.5 + 1j)
+    sets = [_nodes(2), _rec58(rsp=(2, 1), ref=(1, 1), data=y, ordinate_axis_units_lab=label,
+                              orddenom_axis_units_lab="NONE")]
+    frf = uff.load_uff_frf(_write(tmp_path / "c.uff", sets))
+    assert frf.form == form
+    np.testing.assert_allclose(frf.H[0, 0], y * factor, rtol=1e-14)
+
+
 def test_cross_and_auto_spectra_give_h1_and_coherence(tmp_path, wheel_frf):
     rng = np.random.default_rng(3)
     f = wheel_frf.frequency_hz[:64]

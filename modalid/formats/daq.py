@@ -25,7 +25,12 @@ from typing import NamedTuple
 
 import numpy as np
 
-from bikemodel.core.units import ACCELERATION_UNITS, FORCE_UNITS, STANDARD_GRAVITY
+from bikemodel.core.units import (
+    ACCELERATION_UNITS,
+    FORCE_UNITS,
+    STANDARD_GRAVITY,
+    unit_quantity,
+)
 
 from ..errors import DataError
 
@@ -288,5 +293,9 @@ def channel_factor(unit: str, kind: str, where: str, *, sensitivity: float | Non
                             f"({', '.join(SENSITIVITY_UNITS[kind])})")
         s_si = sensitivity * parse_sensitivity_unit(sensitivity_unit, kind, where)
         return VOLTAGE_UNITS[u] / s_si
+    found = unit_quantity(u, (kind,))  # any other spelling (ft/s^2, m s^-2, G, ...)
+    if found is not None:
+        return found[1]
     raise DataError(f"{where}: unknown {kind} unit {unit!r}; accepted: "
-                    f"{', '.join([*physical, *VOLTAGE_UNITS])} (volts with a sensitivity)")
+                    f"{', '.join([*physical, *VOLTAGE_UNITS])} (volts with a sensitivity), "
+                    "or any product of m, mm, in, ft, s, N, kN, lbf, g with exponents")

@@ -44,7 +44,13 @@ from typing import TYPE_CHECKING, Literal, NamedTuple
 import numpy as np
 
 from bikemodel.core.fileio import atomic_path
-from bikemodel.core.units import ACCELERATION_UNITS, FORCE_UNITS, TIME_UNITS
+from bikemodel.core.units import (
+    ACCELERATION_UNITS,
+    FORCE_UNITS,
+    QUANTITY_DIMENSIONS,
+    TIME_UNITS,
+    unit_quantity,
+)
 
 from ..errors import DataError
 from ..records import AXIS_NAMES, HammerTest, Hit, Measurement
@@ -123,6 +129,9 @@ def _check_finite(x: np.ndarray, where: str) -> None:
 def _unit_factor(unit: str, table: dict[str, float], where: str, kind: str) -> float:
     u = unit.strip()
     if u not in table:
+        found = unit_quantity(u, (kind,)) if kind in QUANTITY_DIMENSIONS else None
+        if found is not None:  # any other spelling (ft/s^2, m s^-2, ...), by its dimensions
+            return found[1]
         raise DataError(
             f"{where}: unknown {kind} unit {unit!r}; accepted: {', '.join(table)}"
         )

@@ -78,7 +78,7 @@ from typing import Any, Literal, NamedTuple
 import numpy as np
 
 from bikemodel.core.fileio import atomic_path
-from bikemodel.core.units import STANDARD_GRAVITY
+from bikemodel.core.units import STANDARD_GRAVITY, unit_quantity
 
 from ..errors import DataError
 from ..frf import FRFData, h1
@@ -126,6 +126,7 @@ _QUANTITY_OF_TYPE = {_DISPLACEMENT: "displacement", _VELOCITY: "velocity",
                      _ACCELERATION: "acceleration", _FORCE: "force"}
 _FORM_OF_QUANTITY = {"displacement": "receptance", "velocity": "mobility",
                      "acceleration": "accelerance"}
+_QUANTITY_OF_FORM = {form: q for q, form in _FORM_OF_QUANTITY.items()}
 _TYPE_OF_FORM = {"receptance": _DISPLACEMENT, "mobility": _VELOCITY,
                  "accelerance": _ACCELERATION}
 _SI_LABEL = {"displacement": "m", "velocity": "m/s", "acceleration": "m/s^2", "force": "N"}
@@ -292,7 +293,7 @@ def _unit_of(label: str, quantities: Sequence[str]) -> tuple[str, float] | None:
     for q in quantities:
         if s in UNIT_LABELS[q]:
             return q, UNIT_LABELS[q][s]
-    return None
+    return unit_quantity(str(label), quantities)  # any other spelling, by its dimensions
 
 
 def _frf_label(label: str) -> tuple[str, float, float] | None:
@@ -302,12 +303,15 @@ def _frf_label(label: str) -> tuple[str, float, float] | None:
     m = re.fullmatch(r"\(1/(?P<den>[^()]+)\)\*\((?P<num>.+)\)", s) or \
         re.fullmatch(r"\((?P<num>.+)\)\*\(1/(?P<den>[^()]+)\)", s) or \
         re.fullmatch(r"\(?(?P<num>.+?)\)?/\(?(?P<den>[A-Za-z]+)\)?", s)
-    if not m:
-        return None
-    num = _unit_of(m.group("num"), resp)
-    den = _unit_of(m.group("den"), ("force",))
+    num = _unit_of(m.group("num"), resp) if m else None
+    den = _unit_of(m.group("den"), ("force",)) if m else None
     if num is None or den is None:
-        return None
+        # any other spelling (m/(s^2 N), m s^-2 N^-1, 1/kg, ...), by its dimensions
+        found = unit_quantity(str(label), tuple(_FORM_OF_QUANTITY.values()))
+        if found is None:
+            return None
+        form, factor = found
+        return _QUANTITY_OF_FORM[form], factor, 1.0
     return num[0], num[1], den[1]
 
 
