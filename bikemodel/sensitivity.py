@@ -113,7 +113,7 @@ class SobolFactor:
 def _table4() -> tuple[SobolFactor, ...]:
     from .study import TABLE4_RIGID
 
-    return tuple(SobolFactor(n, lo, hi, lab) for n, lab, lo, hi in TABLE4_RIGID)
+    return tuple(SobolFactor(n, lo, hi) for n, _symbol, lo, hi in TABLE4_RIGID)
 
 
 #: The study's default factors: Table 4's eight with their levels as ranges, plus the

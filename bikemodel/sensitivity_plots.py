@@ -19,6 +19,7 @@ from matplotlib.figure import Figure
 
 from .core.figures import save_figure
 from .sensitivity import SobolResult
+from .study_plots import FACTOR_SYMBOLS
 
 __all__ = ["plot_sobol", "save_sobol_figure"]
 
@@ -27,11 +28,6 @@ _INDEX_LABELS = {
     "capsize_speed": "capsize speed $v_c$",
     "stable_range": "self-stability range",
     "stable_area": "self-stability area",
-}
-_TEX = {
-    "rR": r"$r_R$", "rF": r"$r_F$", "mH": r"$m_H$", "xB": r"$x_B$", "zB": r"$z_B$",
-    "w": r"$w$", "c": r"$c$", "lam": r"$\lambda$", "k_beta": r"$k_\beta$",
-    "c_beta": r"$c_\beta$", "h_W": r"$h_W$",
 }
 
 
@@ -62,7 +58,7 @@ def plot_sobol(
     """
     outputs = list(result.study.outputs)
     names = list(result.study.factor_names)
-    ticks = [_TEX.get(n, n) for n in names]
+    ticks = [FACTOR_SYMBOLS.get(n, n) for n in names]
     n_col = 2 if correlation is not None else 1
     if fig is None:
         fig = plt.figure(figsize=(5.5 * n_col + 1, 2.6 * len(outputs)))

@@ -121,7 +121,9 @@ _PARAM_NAMES = tuple(BicycleParameters.__dataclass_fields__)
 #: Names a factor may have: the 25 benchmark parameters and the compliance stiffness.
 FACTOR_NAMES: tuple[str, ...] = (*_PARAM_NAMES, "k_beta")
 
-#: Table 4 of the paper: (name, label, low, high).
+#: Table 4 of the paper: (name, the paper's symbol, low, high). The symbol is only for
+#: reading this table against the paper: files, console and figures name a factor by its
+#: name (figures typeset it, e.g. ``lam`` as λ).
 TABLE4_RIGID: tuple[tuple[str, str, float, float], ...] = (
     ("rR", "r_R", 0.254, 0.356),
     ("rF", "r_F", 0.305, 0.368),
@@ -132,7 +134,8 @@ TABLE4_RIGID: tuple[tuple[str, str, float, float], ...] = (
     ("c", "c", 0.05, 0.11),
     ("lam", "lambda", math.pi / 12, 7 * math.pi / 60),
 )
-#: Table 4's compliance factors: (label, low, high, h_W [m]).
+#: Table 4's compliance factors: (the paper's symbol, low, high, h_W [m]); the factor is
+#: named ``k_beta`` in both campaigns (the wheel's k_beta_w is a k_beta with h_W = 0).
 TABLE4_COMPLIANCE = {
     "wheel": ("k_beta_w", 2166.0, 3610.0, 0.0),
     "assembly": ("k_beta", 3013.0, 5022.0, 0.137),
@@ -510,7 +513,7 @@ def rigid_campaign(*, base: BicycleParameters | None = None, v_max: float = 10.0
     return StudyDefinition(
         name="rigid",
         description="Doria et al. campaign 1: rigid bicycle, Table 4 levels",
-        factors=tuple(Factor(n, (lo, hi), lab) for n, lab, lo, hi in TABLE4_RIGID),
+        factors=tuple(Factor(n, (lo, hi)) for n, _symbol, lo, hi in TABLE4_RIGID),
         base=BicycleParameters.benchmark() if base is None else base,
         v_max=v_max, dv=dv,
     )
@@ -527,10 +530,10 @@ def compliance_campaign(kind: Literal["wheel", "assembly"], rigid: StudyDefiniti
     _choice("kind", kind, ("wheel", "assembly"))
     if replace_factor not in rigid.factor_names:
         raise ParameterError(f"factor {replace_factor!r} is not in study {rigid.name!r}")
-    label, lo, hi, h_w = TABLE4_COMPLIANCE[kind]
+    _symbol, lo, hi, h_w = TABLE4_COMPLIANCE[kind]
     nominal = 0.5 * (lo + hi)  # Table 4's nominal stiffness is the mean of its levels
     factors = tuple(
-        Factor("k_beta", (lo, hi), label) if f.name == replace_factor else f
+        Factor("k_beta", (lo, hi)) if f.name == replace_factor else f
         for f in rigid.factors
     )
     return replace(

@@ -37,16 +37,17 @@ INDEX_LABELS = {
     "stable_area": "self-stability area",
 }
 
-_TEX = {
+#: How figures typeset a factor's name.
+FACTOR_SYMBOLS = {
     "rR": r"$r_R$", "rF": r"$r_F$", "mH": r"$m_H$", "xB": r"$x_B$", "zB": r"$z_B$",
     "w": r"$w$", "c": r"$c$", "lam": r"$\lambda$", "k_beta": r"$k_\beta$",
-    "k_beta_w": r"$k_{\beta w}$", "lambda": r"$\lambda$",
+    "c_beta": r"$c_\beta$", "h_W": r"$h_W$",
 }
 
 
 def _label(name: str, label: str | None = None) -> str:
     key = label or name
-    return _TEX.get(key, _TEX.get(name, key))
+    return FACTOR_SYMBOLS.get(key, FACTOR_SYMBOLS.get(name, key))
 
 
 def plot_correlations(

@@ -437,7 +437,7 @@ def test_cli_campaign_prints_the_ranking(capsys):
     text = capsys.readouterr().out
     assert "study rigid: 256 runs" in text
     lines = [ln.split() for ln in text.splitlines() if ln.strip()[:2] in ("1 ", "2 ", "3 ")]
-    assert [ln[1] for ln in lines[:3]] == ["x_B", "c", "r_F"]
+    assert [ln[1] for ln in lines[:3]] == ["xB", "c", "rF"]  # one name per factor
     assert "least influential: lam" in text
 
 
