@@ -29,6 +29,7 @@ from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
+from .core.config import finite_float
 from .core.fileio import read_mapping, write_json
 from .errors import ParameterError
 
@@ -48,24 +49,7 @@ __all__ = [
 DATASETS = Path(__file__).resolve().parent.parent / "datasets"
 
 def _check_finite(owner: str, name: str, value: Any) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ParameterError(f"{owner} parameter {name!r} must be a number, not "
-                             f"{_short(value)}")
-    try:
-        value = float(value)
-    except OverflowError:  # an integer too large for a float
-        raise ParameterError(f"{owner} parameter {name!r} must be finite, not an integer "
-                             "too large for a float") from None
-    if not math.isfinite(value):
-        raise ParameterError(f"{owner} parameter {name!r} must be finite, not {value!r}")
-    return value
-
-
-def _short(value: Any) -> str:
-    if isinstance(value, int) and value.bit_length() > 1000:
-        return "an integer too large for a float"
-    text = repr(value)
-    return text if len(text) <= 40 else f"{text[:20]}...({len(text)} characters)"
+    return finite_float(value, f"{owner} parameter {name!r}", ParameterError)
 
 
 #: Magnitudes a bicycle parameter may have [SI]: wide enough for toy models and cargo

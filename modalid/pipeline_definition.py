@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from bikemodel import BicycleParameters, load_parameters
+from bikemodel.core.config import ConfigTable
 from bikemodel.core.fileio import check_input_file, read_mapping
 from bikemodel.eigen import speed_grid
 from bikemodel.errors import InputFileError, ParameterError
@@ -252,18 +253,6 @@ class PipelineDefinition:
         return speed_grid(*self.speeds)
 
 
-def _finite(v: float) -> bool:
-    try:
-        return math.isfinite(v)
-    except OverflowError:  # an integer too large for a float
-        return False
-
-
-def _short(v: Any) -> str:
-    text = repr(v)
-    return text if len(text) <= 40 else f"{text[:20]}...({len(text)} characters)"
-
-
 #: Default tolerance between the modal and the static stiffness of the fork or the wheel
 #: (relative to the static one): the paper's differ by 8 % (fork, eqs. 3 and 5) and 2 %
 #: (wheel, eqs. 7 and 8); 20 % leaves room for a real test and still flags a wrong mode
@@ -294,49 +283,15 @@ class CheckSettings:
     strict: bool = False
 
 
-class _Section:
-    """One table of the definition: typed access, messages naming file and field."""
+class _Section(ConfigTable):
+    """One table of the definition (:class:`~bikemodel.core.config.ConfigTable`), with the
+    definition's paths (relative to its file, checked to exist) and frequency bands."""
 
     def __init__(self, data: Any, name: str, source: str, base: Path):
-        if not isinstance(data, Mapping):
-            raise ParameterError(f"{source}: [{name}] must be a table")
-        self.data, self.name, self.source, self.base = data, name, source, base
-        self.used: set[str] = set()
+        super().__init__(data, name, source, base, error=ParameterError)
 
-    def field(self, key: str) -> str:
-        return f"{self.source}: [{self.name}] {key}"
-
-    def has(self, key: str) -> bool:
-        return key in self.data
-
-    def get(self, key: str, default: Any = None) -> Any:
-        self.used.add(key)
-        return self.data.get(key, default)
-
-    def number(self, key: str, default: float | None = None, *, positive: bool = True,
-               allow_zero: bool = False) -> float | None:
-        if key not in self.data:
-            return default
-        v = self.get(key)
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not _finite(v):
-            raise ParameterError(f"{self.field(key)}: must be a finite number, not "
-                                 f"{_short(v)}")
-        if positive and (v < 0 or (v == 0 and not allow_zero)):
-            raise ParameterError(f"{self.field(key)}: must be "
-                                 f"{'non-negative' if allow_zero else 'positive'}, not {v!r}")
-        return float(v)
-
-    def string(self, key: str, default: str | None = None,
-               allowed: tuple[str, ...] | None = None) -> str | None:
-        if key not in self.data:
-            return default
-        v = self.get(key)
-        if not isinstance(v, str):
-            raise ParameterError(f"{self.field(key)}: must be a string, not {v!r}")
-        if allowed is not None and v not in allowed:
-            raise ParameterError(f"{self.field(key)}: must be one of {', '.join(allowed)}, "
-                                 f"not {v!r}")
-        return v
+    def _child(self, data: Any, where: str) -> _Section:
+        return _Section(data, where, self.source, self.base)
 
     def path(self, key: str, *, required: bool = True, kind: str = "file") -> Path | None:
         """A path relative to the definition file; it must exist."""
@@ -367,20 +322,6 @@ class _Section:
                                  f"0 <= FMIN < FMAX, not {v!r}")
         return float(v[0]), float(v[1])
 
-    def sub(self, key: str, *, required: bool = False) -> _Section | None:
-        if key not in self.data:
-            if required:
-                raise ParameterError(f"{self.source}: missing table [{key}]")
-            return None
-        name = key if self.name == "top level" else f"{self.name}.{key}"
-        return _Section(self.get(key), name, self.source, self.base)
-
-    def finish(self) -> None:
-        unknown = sorted(set(self.data) - self.used)
-        if unknown:
-            raise ParameterError(f"{self.source}: [{self.name}] unknown key(s) "
-                                 f"{', '.join(unknown)}")
-
 
 def _read_file(path: Path) -> dict[str, Any]:
     if path.is_dir():
@@ -397,7 +338,7 @@ def _component(top: _Section, role: str, mode_name: str) -> ComponentSpec:
     if chooser is None:
         raise ParameterError(f"{sec.field(key)}: missing (give {{ band_hz = [FMIN, FMAX] }} "
                              "or { near_hz = F })")
-    where = f"{sec.source}: [{sec.name}] {key}"
+    where = f"{sec.source}: [{sec.where}] {key}"
     band = chooser.band("band_hz")
     near = chooser.number("near_hz")
     if (band is None) == (near is None):

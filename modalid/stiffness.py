@@ -40,6 +40,7 @@ from typing import Literal
 
 import numpy as np
 
+from bikemodel.core.config import checked_float
 from bikemodel.core.fileio import read_csv_rows
 from bikemodel.core.units import LENGTH_UNITS, LOAD_UNITS, STANDARD_GRAVITY
 from bikemodel.errors import ParameterError
@@ -71,22 +72,10 @@ __all__ = [
 
 def _number(name: str, value: object, *, positive: bool = True, allow_zero: bool = False
             ) -> float:
-    """``value`` as a finite float, checked positive (or non-negative); else ParameterError."""
-    if isinstance(value, (bool, str, bytes)):
-        raise ParameterError(f"{name}: must be a number, not {value!r}")
-    try:
-        v = float(value)  # type: ignore[arg-type]
-    except OverflowError:
-        raise ParameterError(f"{name}: must be finite, not an integer too large for a "
-                             "float") from None
-    except (TypeError, ValueError):
-        raise ParameterError(f"{name}: must be a number, not {str(value)[:40]!r}") from None
-    if not math.isfinite(v):
-        raise ParameterError(f"{name}: must be finite, not {value!r}")
-    if positive and (v < 0 or (v == 0 and not allow_zero)):
-        raise ParameterError(f"{name}: must be {'non-negative' if allow_zero else 'positive'}, "
-                             f"not {value!r}")
-    return v
+    """``value`` as a finite float, checked positive (or non-negative); else ParameterError
+    (:func:`bikemodel.core.config.checked_float`)."""
+    return checked_float(value, f"{name}:", ParameterError, positive=positive,
+                         allow_zero=allow_zero)
 
 
 # ---------------------------------------------------------------------------------------

@@ -23,6 +23,7 @@ from pathlib import Path
 from types import MappingProxyType
 from typing import Any
 
+from bikemodel.core.config import ConfigTable, checked_float
 from bikemodel.core.fileio import read_csv_rows, read_json_object, read_mapping
 from bikemodel.core.units import STANDARD_GRAVITY
 from bikemodel.errors import InputFileError, ParameterError
@@ -255,23 +256,23 @@ def _parse_tolerance(name: str, key: str, spec: Mapping, *, value_required: bool
     return spec.get("value"), tol
 
 
-class _Table:
-    """One table of the configuration: typed access with messages naming file and key."""
+class _Table(ConfigTable):
+    """One table of the configuration (:class:`~bikemodel.core.config.ConfigTable`), with
+    the configuration's ``{ value, sd }`` tolerances and magnitudes a fork or a wheel
+    can have."""
 
     def __init__(self, data: Any, where: str, source: str, base: Path,
                  tolerances: dict[str, Tolerance] | None = None):
-        if not isinstance(data, Mapping):
-            raise InputFileError(f"{source}: [{where}] must be a table")
-        self.data, self.where, self.source, self.base = data, where, source, base
-        self.used: set[str] = set()
+        super().__init__(data, where, source, base, error=ParameterError,
+                         table_error=InputFileError)
         #: tolerances found so far, shared by every table of one configuration
         self.tolerances = {} if tolerances is None else tolerances
 
-    def name(self, key: str) -> str:
-        return f"{self.source}: [{self.where}] {key}"
+    def _child(self, data: Any, where: str) -> _Table:
+        return _Table(data, where, self.source, self.base, self.tolerances)
 
-    def has(self, key: str) -> bool:
-        return key in self.data
+    def name(self, key: str) -> str:
+        return self.field(key)
 
     def raw(self, key: str) -> Any:
         self.used.add(key)
@@ -287,10 +288,8 @@ class _Table:
         if isinstance(value, Mapping):  # a value with its tolerance
             value, self.tolerances[key] = _parse_tolerance(self.name(key), key, value,
                                                            value_required=True)
-        try:
-            v = st._number(key, value, positive=positive, allow_zero=allow_zero)
-        except ParameterError as exc:
-            raise ParameterError(f"{self.source}: [{self.where}] {exc}") from None
+        v = checked_float(value, f"{self.name(key)}:", ParameterError, positive=positive,
+                          allow_zero=allow_zero)
         # Every number of a configuration (inertias, masses, lengths, frequencies, damping
         # ratios) lies far inside these for a fork or a wheel; 1e300 passes a sign check
         # but overflows the stiffness formulas (k = (2 pi f)^2 I ...).
@@ -301,28 +300,10 @@ class _Table:
         return v
 
     def string(self, key: str, allowed: tuple[str, ...] | None = None) -> str | None:
-        if key not in self.data:
-            return None
-        value = self.raw(key)
-        if not isinstance(value, str):
-            raise ParameterError(f"{self.name(key)}: must be a string, not {value!r}")
-        if allowed is not None and value not in allowed:
-            raise ParameterError(f"{self.name(key)}: must be one of {', '.join(allowed)}, "
-                                 f"not {value!r}")
-        return value
+        return super().string(key, None, allowed)
 
     def path(self, key: str) -> Path | None:
-        value = self.string(key)
-        if value is None:
-            return None
-        p = Path(value)
-        return p if p.is_absolute() else self.base / p
-
-    def sub(self, key: str) -> _Table | None:
-        if key not in self.data:
-            return None
-        where = key if self.where == "top level" else f"{self.where}.{key}"
-        return _Table(self.raw(key), where, self.source, self.base, self.tolerances)
+        return self.relative_path(key)
 
     def derived_tolerance(self, key: str) -> bool:
         """Take ``key = { sd = S }`` (no value): a tolerance on a value derived elsewhere."""
@@ -334,11 +315,6 @@ class _Table:
                                                    value_required=False)
         return True
 
-    def finish(self) -> None:
-        unknown = sorted(set(self.data) - self.used)
-        if unknown:
-            raise ParameterError(f"{self.source}: [{self.where}] unknown key(s) "
-                                 f"{', '.join(unknown)}")
 
 
 #: Magnitudes a number of a stiffness configuration may have [SI].
