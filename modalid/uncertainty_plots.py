@@ -38,8 +38,9 @@ def plot_samples(result: UncertaintyResult, key: str, *, ax=None):
     span = max(float(np.max(np.abs(x))) if x.size else 0.0, iv.half_width, 1e-300)
     power = 0 if span >= 0.01 else 3 * int(np.floor(np.log10(span) / 3))
     scale = 10.0**power
+    # one filled outline, not a patch per bin: the same picture, a fraction of the drawing
     ax.hist(x / scale, bins=max(10, min(40, x.size // 6)), color="C0", alpha=0.8,
-            label=f"{x.size} samples", zorder=2)
+            histtype="stepfilled", label=f"{x.size} samples", zorder=2)
     ax.axvspan((iv.low - iv.value) / scale, (iv.high - iv.value) / scale, color="C1",
                alpha=0.2, label="95 % interval", zorder=1)
     ax.axvline(0.0, color="k", lw=1.2, label="nominal", zorder=3)
@@ -109,5 +110,8 @@ def uncertainty_figure(result: UncertaintyResult, *, title: str | None = None):
     head = (f"95 % intervals from {result.resamples} joint samples "
             f"(bootstrap over hits, static-test and tolerance draws), seed {result.seed}")
     fig.suptitle(head if title is None else f"{title}\n{head}", fontsize=10)
-    fig.tight_layout()
+    # Fixed margins instead of tight_layout (0.4 s of a ~1 s figure): every label here
+    # has a bounded size (fonts 7-9, the budget's input names wrapped at 18 characters).
+    fig.subplots_adjust(left=0.045, right=0.99, bottom=0.14,
+                        top=0.87 if title is not None else 0.9, wspace=0.42, hspace=0.42)
     return fig
