@@ -202,7 +202,8 @@ def fit_modes(frf: FRFData, *, method: Literal["circle", "peak", "lscf"] = "circ
     frf : FRFData
         FRFs in any form (converted to mobility internally).
     method : {"circle", "peak", "lscf"}
-        Kennedy-Pancu circle fit (default), peak picking with half-power damping, or the
+        Kennedy-Pancu circle fit (default), peak picking with half-power damping (real
+        modal constants by quadrature picking on the peak line), or the
         global poly-reference LSCF + LSFD fit of all FRFs at once
         (:func:`modalid.globalfit.fit_lscf`, which takes ``band``, ``peaks``, ``orders``,
         ``order`` and ``thresholds``; the other options are for the single-mode methods).
@@ -433,8 +434,14 @@ def _fit_one(f: np.ndarray, Y: np.ndarray, measured: np.ndarray, p: int, *, meth
         if key in circle_A:
             A[o, i] = circle_A[key]
         elif method == "peak":
-            # quadrature picking: at resonance the mobility is A / (2 zeta omega_n)
-            A[o, i] = Y[o, i, best_line] * 2 * zeta * 2 * np.pi * fn
+            # Quadrature picking: the picked line's mobility over the mode's own kernel
+            # i w / (wn^2 - w^2 + 2 i zeta wn w) (exact for the mode, wherever the line lies
+            # about wn), of which the real part: near wn the other modes' mobility is in
+            # quadrature (their receptance is real there), so it goes into the imaginary
+            # part and is dropped. Peak picking assumes real normal modes.
+            w, wn = 2 * np.pi * f[best_line], 2 * np.pi * fn
+            kernel = 1j * w / (wn**2 - w**2 + 2j * zeta * wn * w)
+            A[o, i] = (Y[o, i, best_line] / kernel).real
         else:
             A[o, i] = _fixed_pole_constant(f[lo:hi], Y[o, i, lo:hi], fn, zeta)
     best_circle = circles[0][2] if circles else None

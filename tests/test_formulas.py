@@ -164,17 +164,13 @@ def test_peak_method_modal_constants_of_an_analytic_system():
     assert_allclose(fit.damping_ratio, ZR, rtol=0.01)
     A = fit.modal_constants
     assert A.shape == A_true.shape
-    # In phase with the force at resonance, mode r's mobility is A_r / (2 zeta_r omega_r);
-    # the in-phase part of the picked value is that to the damping error (< 1 %) and the
-    # few-per-mille offset of the picked line from the peak.
+    # Quadrature picking: the picked line over mode r's own kernel, real part. What is left
+    # is the damping error (A_r scales with zeta_r; < 0.6 % here) and the other modes'
+    # small in-phase (damping) part at omega_r.
     assert_allclose(A.real, A_true, rtol=0.01, atol=2e-3)
-    # The quadrature part is the other modes' mobility at omega_r (i omega A_s /
-    # (omega_s^2 - omega^2), no damping term) times 2 zeta_r omega_r, plus mode r's own
-    # phase on a line up to 1.5 lines off its natural frequency (delta f / (zeta_r f_r)).
-    wr = 2 * np.pi * FR
-    df = frf.frequency_hz[1] - frf.frequency_hz[0]
     for r in range(3):
-        others = sum(np.abs(A_true[:, :, s]) * wr[r] * 2 * ZR[r] * wr[r]
-                     / abs(wr[s] ** 2 - wr[r] ** 2) for s in range(3) if s != r)
-        own = np.abs(A_true[:, :, r]) * 1.5 * df / (ZR[r] * FR[r])
-        assert np.all(np.abs(A.imag[:, :, r]) <= 1.05 * others + own + 1e-3), r
+        dz = abs(fit.damping_ratio[r] / ZR[r] - 1)
+        err = np.abs(A.real[:, :, r] - A_true[:, :, r])
+        assert np.all(err <= dz * np.abs(A_true[:, :, r]) + 2.5e-3), r
+    # real normal modes: the other modes' mobility, in quadrature at omega_r, is dropped
+    assert np.all(A.imag == 0)
