@@ -781,18 +781,22 @@ def load_uff_frf(path: str | os.PathLike) -> FRFData:
     return _assemble(p, records, pairs, coh_pairs, form, freq, estimator, geo, names)
 
 
+def _dof_pair(d: dict, geo, where: str, names) -> tuple[_DOF, _DOF]:
+    """The response and reference DOFs of a 58 record."""
+    out = _dof(int(d.get("rsp_node", 0)), int(d.get("rsp_dir", 0)), geo, where, "response",
+               names, is_input=False, entity=d.get("rsp_ent_name"))
+    inp = _dof(int(d.get("ref_node", 0)), int(d.get("ref_dir", 0)), geo, where, "reference",
+               names, is_input=True, entity=d.get("ref_ent_name"))
+    return out, inp
+
+
 def _frf_records(p, ft, geo, names, units):
     pairs: dict[tuple[str, str], tuple[_DOF, _DOF, np.ndarray, _Record]] = {}
     form = freq = None
     first = None
     for r in ft[_FRF]:
         d, where = r.data, r.where(p)
-        out = _dof(int(d.get("rsp_node", 0)), int(d.get("rsp_dir", 0)), geo, where,
-                   "response", names, is_input=False,
-                   entity=d.get("rsp_ent_name"))
-        inp = _dof(int(d.get("ref_node", 0)), int(d.get("ref_dir", 0)), geo, where,
-                   "reference", names, is_input=True,
-                   entity=d.get("ref_ent_name"))
+        out, inp = _dof_pair(d, geo, where, names)
         f = _abscissa(d, where, "frequency")
         y = _ordinate(d, where)
         if int(d.get("ord_data_type", 6)) in (2, 4) or not np.iscomplexobj(y):
@@ -831,12 +835,7 @@ def _frf_records(p, ft, geo, names, units):
     for r in ft.get(_COH, []):
         d, where = r.data, r.where(p)
         try:
-            out = _dof(int(d.get("rsp_node", 0)), int(d.get("rsp_dir", 0)), geo, where,
-                       "response", names, is_input=False,
-                       entity=d.get("rsp_ent_name"))
-            inp = _dof(int(d.get("ref_node", 0)), int(d.get("ref_dir", 0)), geo, where,
-                       "reference", names, is_input=True,
-                       entity=d.get("ref_ent_name"))
+            out, inp = _dof_pair(d, geo, where, names)
         except DataError:
             continue      # a coherence of something we do not read (e.g. multiple coherence)
         y = np.real(_ordinate(d, where))
@@ -863,12 +862,7 @@ def _spectra_records(p, ft, geo, names, units):
     coh_pairs = {}
     for r in ft[_CROSS]:
         d, where = r.data, r.where(p)
-        out = _dof(int(d.get("rsp_node", 0)), int(d.get("rsp_dir", 0)), geo, where,
-                   "response", names, is_input=False,
-                   entity=d.get("rsp_ent_name"))
-        inp = _dof(int(d.get("ref_node", 0)), int(d.get("ref_dir", 0)), geo, where,
-                   "reference", names, is_input=True,
-                   entity=d.get("ref_ent_name"))
+        out, inp = _dof_pair(d, geo, where, names)
         f = _abscissa(d, where, "frequency")
         y = np.asarray(_ordinate(d, where), dtype=complex)
         f = f[:y.size]
