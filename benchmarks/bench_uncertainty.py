@@ -4,7 +4,7 @@ Run ``python benchmarks/bench_uncertainty.py [RESAMPLES]`` (default 200). It pri
 
 (a) the wall time of the console command ``modalid pipeline`` in a fresh process with the
     uncertainty step (the default, RESAMPLES resamples) and with ``--no-uncertainty``,
-    best of two each;
+    best of three each;
 (b) in process, best of three: the bootstrap of the fork's lateral and the wheel's
     diametric mode and the propagation (stiffness chain for every sample, the batched
     bicycle call, sensitivities), wall time and CPU time of this process (on a shared
@@ -14,32 +14,16 @@ Run ``python benchmarks/bench_uncertainty.py [RESAMPLES]`` (default 200). It pri
 from __future__ import annotations
 
 import os
-import shutil
-import subprocess
 import sys
-import tempfile
 import time
-from pathlib import Path
 
 import numpy as np
+from pipeline_console import console_time
 
 from modalid.bootstrap import bootstrap_mode
 from modalid.formats.hammer import load_test
 from modalid.pipeline import _with_modes, run_pipeline
 from modalid.pipeline_uncertainty import UncertaintySettings, propagate
-
-
-def console_time(*options: str, repeat: int = 2) -> float:
-    script = Path(sys.executable).parent / "modalid"
-    cmd = [str(script) if script.exists() else shutil.which("modalid"), "pipeline", *options]
-    best = float("inf")
-    for _ in range(repeat):
-        with tempfile.TemporaryDirectory() as tmp:
-            t0 = time.perf_counter()
-            subprocess.run([*cmd, "--out", os.path.join(tmp, "out")], check=True,
-                           capture_output=True)
-            best = min(best, time.perf_counter() - t0)
-    return best
 
 
 def main() -> None:
@@ -49,7 +33,7 @@ def main() -> None:
     on = console_time("--resamples", str(resamples))
     off = console_time("--no-uncertainty")
     print(f"(a) modalid pipeline, fresh process: {on:.2f} s with {resamples} resamples, "
-          f"{off:.2f} s with --no-uncertainty (best of 2)")
+          f"{off:.2f} s with --no-uncertainty (best of 3)")
     result = run_pipeline(uncertainty=UncertaintySettings(enabled=False))
     d = result.definition
     tests = {c.spec.role: load_test(c.spec.test_path) for c in (result.fork, result.wheel)}
