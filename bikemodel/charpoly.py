@@ -446,6 +446,12 @@ def _illinois(fun, a: np.ndarray, b: np.ndarray, fa: np.ndarray, fb: np.ndarray,
     ``fun(k, x)`` evaluates the function of bracket ``k`` (index array) at ``x``.
     Stops when the bracket is narrower than ``xtol`` or an iterate moves by less
     than ``xtol`` (the secant steps then shrink superlinearly).
+
+    A secant step is kept at least ``xtol / 2`` inside the bracket: when the root lies
+    within rounding of one end (the step would land on it, or beyond), the next
+    evaluation half a tolerance inside either brackets it to ``xtol / 2`` or moves
+    the far end, instead of bisecting the whole bracket step after step (the
+    stagnation of the plain method when one end's value is already tiny).
     """
     a, b, fa, fb = (np.array(x, dtype=float) for x in (a, b, fa, fb))
     side = np.zeros(a.shape, dtype=int)
@@ -459,8 +465,10 @@ def _illinois(fun, a: np.ndarray, b: np.ndarray, fa: np.ndarray, fb: np.ndarray,
         denom = fb[k] - fa[k]
         with np.errstate(divide="ignore", invalid="ignore"):
             x = b[k] - fb[k] * (b[k] - a[k]) / denom
-        bad = ~np.isfinite(x) | (x <= a[k]) | (x >= b[k])
+        bad = ~np.isfinite(x)
         x = np.where(bad, 0.5 * (a[k] + b[k]), x)
+        inset = np.minimum(0.5 * xtol, 0.25 * (b[k] - a[k]))
+        x = np.clip(x, a[k] + inset, b[k] - inset)
         fx = fun(k, x)
         root[k] = x
         done = (fx == 0) | (np.abs(x - prev[k]) <= xtol)
@@ -595,7 +603,16 @@ def _newton_bracketed(c: np.ndarray, dc: np.ndarray, a: np.ndarray, b: np.ndarra
     evaluation, so convergence is quadratic near the root and never lost.
     """
     a, b, fa = a.copy(), b.copy(), fa.copy()
-    x = 0.5 * (a + b)
+    # Start from the shorter of the Newton steps from the two ends (the nearer end in
+    # the linear model), not the midpoint: a root close to an end of a piece whose
+    # polynomial grows like a high power of t (the spurious zero of Delta_5 near
+    # standstill of every damped design) took 10-20 linearly converging steps.
+    fb = _clenshaw(c, 2 * b - 1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        sa = fa / _clenshaw(dc, 2 * a - 1)
+        sb = fb / _clenshaw(dc, 2 * b - 1)
+    x = np.where(np.abs(sa) <= np.abs(sb), a - sa, b - sb)
+    x = np.where(np.isfinite(x) & (x > a) & (x < b), x, 0.5 * (a + b))
     out = x.copy()
     k = np.arange(a.size)
     # below this the value is rounding noise: the root is as accurate as it can be
@@ -661,8 +678,11 @@ def _roots_of(A: np.ndarray, kind: str, deg: int, v_min: float, v_max: float,
     ok = ~cluster & (ends[0] * ends[1] < 0)
     i = np.flatnonzero(ok)
     if i.size:
+        # The polish below starts from a bracket of +-1e-9 of the piece around this
+        # estimate: Newton need not go further than a thousandth of it (closer, its
+        # steps only wander in the interpolant's rounding noise, up to 20 passes).
         t[i] = _newton_bracketed(cheb[i], dcheb[i], lo[i], hi[i], ends[0, i],
-                                 0.1 * xtol / h_p[piece[i]].max())
+                                 max(0.1 * xtol / h_p[piece[i]].max(), 1e-12))
     h = h_p[piece]
     # clusters and rounding-level ends: a crossing only where the sign really changes
     keep = np.flatnonzero(ok | (ends[0] * ends[1] < 0))
