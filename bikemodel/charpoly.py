@@ -229,24 +229,59 @@ def hurwitz_determinant(a: np.ndarray) -> np.ndarray:
     N = a.shape[0] - 1
     if N not in (4, 6):
         raise ValueError(f"expected 5 or 7 coefficients, got {N + 1}")
-    r1 = [a[i] for i in range(0, N + 1, 2)]
-    r2 = [a[i] for i in range(1, N + 1, 2)]
-    prod = r2[0]
-    weak = np.zeros(a.shape[1:], dtype=bool)
+    shape = a.shape[1:]
+    flat = a.reshape(N + 1, -1)
+    prod = np.empty(flat.shape[1])
+    weak = np.empty(flat.shape[1], dtype=bool)
+    routh = _routh4 if N == 4 else _routh6
+    # in blocks that stay in the cache: the elimination is a few dozen passes
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        for _ in range(N - 2):
-            c = r2[0]
-            # a pivot small against its neighbours in the array: elimination unsafe
-            weak |= ~(np.abs(c) > 1e-8 * (np.abs(r1[0]) + np.abs(r1[1]) + np.abs(r2[-1])))
-            new = [(c * r1[j + 1] - r1[0] * (r2[j + 1] if j + 1 < len(r2) else 0.0)) / c
-                   for j in range(len(r1) - 1)]
-            r1, r2 = r2, new
-            prod = prod * r2[0]
+        for s in range(0, flat.shape[1], _HURWITZ_BLOCK):
+            prod[s:s + _HURWITZ_BLOCK], weak[s:s + _HURWITZ_BLOCK] = routh(
+                flat[:, s:s + _HURWITZ_BLOCK])
     weak |= ~np.isfinite(prod)
     if np.any(weak):
-        prod = np.array(prod, dtype=float)
-        prod[weak] = np.linalg.det(_hurwitz_matrix(a[:, weak]))
-    return prod
+        prod[weak] = np.linalg.det(_hurwitz_matrix(flat[:, weak]))
+    return prod.reshape(shape)
+
+
+_HURWITZ_BLOCK = 16384
+
+
+def _small(c: np.ndarray, x: np.ndarray, y: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """A Routh pivot ``c`` small against its neighbours ``x, y, z``: elimination unsafe."""
+    return ~(np.abs(c) > 1e-8 * (np.abs(x) + np.abs(y) + np.abs(z)))
+
+
+def _routh4(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Routh's array of a quartic: ``Delta_3 = a1 b1 c1`` and the weak-pivot flags."""
+    a0, a1, a2, a3, a4 = a
+    weak = _small(a1, a0, a2, a3)
+    b1 = (a1 * a2 - a0 * a3) / a1
+    weak |= _small(b1, a1, a3, a4)
+    c1 = (b1 * a3 - a1 * a4) / b1
+    return a1 * b1 * c1, weak
+
+
+def _routh6(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Routh's array of a sextic: ``Delta_5 = a1 b1 c1 d1 e1`` and the weak-pivot flags.
+
+    Rows ``[a0 a2 a4 a6] [a1 a3 a5] [b1 b2 a6] [c1 c2] [d1 a6] [e1]``: the
+    elimination of :func:`hurwitz_determinant` written out, without its products by
+    zero.
+    """
+    a0, a1, a2, a3, a4, a5, a6 = a
+    weak = _small(a1, a0, a2, a5)
+    b1 = (a1 * a2 - a0 * a3) / a1
+    b2 = (a1 * a4 - a0 * a5) / a1
+    weak |= _small(b1, a1, a3, a6)
+    c1 = (b1 * a3 - a1 * b2) / b1
+    c2 = (b1 * a5 - a1 * a6) / b1
+    weak |= _small(c1, b1, b2, c2)
+    d1 = (c1 * b2 - b1 * c2) / c1
+    weak |= _small(d1, c1, c2, a6)
+    e1 = (d1 * c2 - c1 * a6) / d1
+    return a1 * b1 * c1 * d1 * e1, weak
 
 
 def quartic_discriminant(a: np.ndarray) -> np.ndarray:
@@ -661,8 +696,9 @@ def _roots_of(A: np.ndarray, kind: str, deg: int, v_min: float, v_max: float,
     n_p = p_lo.size
     h_p = p_hi - p_lo
     nodes = p_lo[:, None] + h_p[:, None] * _cheb_nodes(deg + 1)[None, :]  # (n_p, deg+1)
-    powers = nodes[..., None] ** np.arange(A.shape[1])  # (n_p, deg+1, n_j)
-    a = np.einsum("kjd,pmj->kdpm", A, powers)
+    powers = nodes.reshape(-1, 1) ** np.arange(A.shape[1])  # (n_p (deg+1), n_j)
+    # a[k, d, p, m] = sum_j A[k, j, d] v_pm^j, one matrix product
+    a = (np.swapaxes(A, 1, 2) @ powers.T).reshape(A.shape[0], n_d, n_p, deg + 1)
     vals = _kind_value(a, kind).reshape(n_d * n_p, deg + 1)  # row = design * n_p + piece
     scale = np.abs(vals).max(axis=1, keepdims=True)
     scale[scale == 0] = 1.0
