@@ -620,18 +620,24 @@ def _interpolation(deg: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _clenshaw(c: np.ndarray, x: np.ndarray) -> np.ndarray:
-    """Chebyshev series ``sum_k c[:, k] T_k(x)`` per row (Clenshaw's recurrence)."""
+    """Chebyshev series ``sum_k c[k] T_k(x)`` per column (Clenshaw's recurrence).
+
+    ``c`` has the coefficients first, ``(deg + 1, n)``, so each step reads one
+    contiguous row.
+    """
     b1 = np.zeros_like(x)
     b2 = np.zeros_like(x)
     x2 = 2 * x
-    for k in range(c.shape[1] - 1, 0, -1):
-        b1, b2 = c[:, k] + x2 * b1 - b2, b1
-    return c[:, 0] + x * b1 - b2
+    for k in range(c.shape[0] - 1, 0, -1):
+        b1, b2 = c[k] + x2 * b1 - b2, b1
+    return c[0] + x * b1 - b2
 
 
 def _newton_bracketed(c: np.ndarray, dc: np.ndarray, a: np.ndarray, b: np.ndarray,
                       fa: np.ndarray, tol: float) -> np.ndarray:
     """Newton's method on Chebyshev series ``c`` (``x = 2 t - 1``) kept inside ``[a, b]``.
+
+    ``c`` and its derivative ``dc`` are ``(deg + 1, n)``, one bracket per column.
 
     Each bracket holds one simple root (``f(a) f(b) < 0``); a Newton step that leaves
     the bracket is replaced by bisection, and the bracket shrinks with every
@@ -651,7 +657,7 @@ def _newton_bracketed(c: np.ndarray, dc: np.ndarray, a: np.ndarray, b: np.ndarra
     out = x.copy()
     k = np.arange(a.size)
     # below this the value is rounding noise: the root is as accurate as it can be
-    noise = 4 * np.finfo(float).eps * np.abs(c).sum(axis=1)
+    noise = 4 * np.finfo(float).eps * np.abs(c).sum(axis=0)
     for _ in range(100):
         f = _clenshaw(c, 2 * x - 1)
         df = _clenshaw(dc, 2 * x - 1)
@@ -669,10 +675,14 @@ def _newton_bracketed(c: np.ndarray, dc: np.ndarray, a: np.ndarray, b: np.ndarra
         live = ~done
         if not live.any():
             break
-        k, c, dc, a, b, fa, x = k[live], c[live], dc[live], a[live], b[live], fa[live], nxt[live]
+        k, c, dc, a, b, fa, x = (k[live], c[:, live], dc[:, live], a[live], b[live], fa[live],
+                                 nxt[live])
         noise = noise[live]
     return out
 
+
+#: Designs whose boundary polynomial is sampled in one pass of :func:`_roots_of`.
+_SAMPLE_BLOCK = 1024
 
 #: Breakpoints (fractions of the speed range) of the pieces interpolated separately.
 _PIECES = (0.0, 0.125, 0.25, 0.5, 1.0)
@@ -696,17 +706,21 @@ def _roots_of(A: np.ndarray, kind: str, deg: int, v_min: float, v_max: float,
     n_p = p_lo.size
     h_p = p_hi - p_lo
     nodes = p_lo[:, None] + h_p[:, None] * _cheb_nodes(deg + 1)[None, :]  # (n_p, deg+1)
-    powers = nodes.reshape(-1, 1) ** np.arange(A.shape[1])  # (n_p (deg+1), n_j)
-    # a[k, d, p, m] = sum_j A[k, j, d] v_pm^j, one matrix product
-    a = (np.swapaxes(A, 1, 2) @ powers.T).reshape(A.shape[0], n_d, n_p, deg + 1)
-    vals = _kind_value(a, kind).reshape(n_d * n_p, deg + 1)  # row = design * n_p + piece
+    powers = (nodes.reshape(-1, 1) ** np.arange(A.shape[1])).T  # (n_j, n_p (deg+1))
+    to_bern, to_cheb = _interpolation(deg)
+    vals = np.empty((n_d * n_p, deg + 1))  # row = design * n_p + piece
+    # in blocks of designs whose values at the nodes stay in the cache
+    for s in range(0, n_d, _SAMPLE_BLOCK):
+        As = A[:, :, s:s + _SAMPLE_BLOCK]
+        # a[k, d, p, m] = sum_j A[k, j, d] v_pm^j, one matrix product
+        a = (np.swapaxes(As, 1, 2) @ powers).reshape(A.shape[0], -1, deg + 1)
+        vals[s * n_p:(s + As.shape[-1]) * n_p] = _kind_value(a, kind)
     scale = np.abs(vals).max(axis=1, keepdims=True)
     scale[scale == 0] = 1.0
-    vals = vals / scale
-    to_bern, to_cheb = _interpolation(deg)
+    vals /= scale
     row, lo, hi, cluster = real_roots(vals @ to_bern, tol=1e-3 * xtol / (v_max - v_min))
-    cheb = (vals @ to_cheb)[row]
-    dcheb = 2.0 * np.polynomial.chebyshev.chebder(cheb, axis=1)  # d/dt, x = 2 t - 1
+    cheb = to_cheb.T @ vals[row].T  # (deg + 1, n_roots): coefficients first
+    dcheb = 2.0 * np.polynomial.chebyshev.chebder(cheb, axis=0)  # d/dt, x = 2 t - 1
     owner, piece = row // n_p, row % n_p
 
     t = 0.5 * (lo + hi)
@@ -717,7 +731,7 @@ def _roots_of(A: np.ndarray, kind: str, deg: int, v_min: float, v_max: float,
         # The polish below starts from a bracket of +-1e-9 of the piece around this
         # estimate: Newton need not go further than a thousandth of it (closer, its
         # steps only wander in the interpolant's rounding noise, up to 20 passes).
-        t[i] = _newton_bracketed(cheb[i], dcheb[i], lo[i], hi[i], ends[0, i],
+        t[i] = _newton_bracketed(cheb[:, i], dcheb[:, i], lo[i], hi[i], ends[0, i],
                                  max(0.1 * xtol / h_p[piece[i]].max(), 1e-12))
     h = h_p[piece]
     # clusters and rounding-level ends: a crossing only where the sign really changes
@@ -1014,7 +1028,7 @@ def _crossings_chunk(mats: ModelMatrices, v_min: float, v_max: float, g: float, 
     out = []
 
     # real roots crossing zero: a_N(v) = 0
-    d, v = _roots_of(A, "real", N, v_min, v_max, xtol)
+    d, v = _roots_of(A[-1:], "real", N, v_min, v_max, xtol)  # a_N alone: its own row
     a = _eval(A[:, :, d], v)
     da = _eval(dA[:, :, d], v)
     with np.errstate(divide="ignore", invalid="ignore"):
