@@ -408,7 +408,7 @@ class SobolResult:
 def _stability_outputs(study: SobolStudy, x: np.ndarray) -> np.ndarray:
     """Outputs and flags of a block of designs (columns: outputs, then three flags)."""
     from .compliant import compliant_matrices
-    from .stability import analyse_designs
+    from .stability import stability_arrays
     from .whipple import whipple_matrices
 
     names = study.factor_names
@@ -423,13 +423,11 @@ def _stability_outputs(study: SobolStudy, x: np.ndarray) -> np.ndarray:
         mats = compliant_matrices(cols, comp)
 
     def analyse(m: Any, v_max: float) -> tuple[np.ndarray, ...]:
-        # the formation speed of the weave pair is not an output: not computed
-        res = analyse_designs(m, v_max=v_max, dv=study.dv, area=study.area, formation=False)
-        vw = np.array([r.weave_speed for r in res])
-        vc = np.array([r.capsize_speed for r in res])
-        area = np.array([r.stable_area for r in res])
-        wob = np.array([r.wobble_unstable_in_range for r in res], dtype=bool)
-        return vw, vc, area, wob
+        # the algebraic path of analyse_designs as columns: no result object per
+        # design, and no weave formation speed (not an output)
+        res = stability_arrays(m, v_max=v_max, area=study.area)
+        return (res["weave_speed"], res["capsize_speed"], res["stable_area"],
+                res["wobble_unstable_in_range"])
 
     vw, vc, area, wob = analyse(mats, study.v_max)
     again = np.flatnonzero(~(np.isfinite(vw) & np.isfinite(vc)))

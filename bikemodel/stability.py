@@ -73,6 +73,7 @@ __all__ = [
     "StabilityResult",
     "analyse_designs",
     "critical_speeds",
+    "stability_arrays",
     "stability_indexes",
 ]
 
@@ -475,17 +476,15 @@ def _first_per_design_into(out: np.ndarray, d: np.ndarray, v: np.ndarray) -> np.
 _N_SAMPLE = 9  # points of [v_w, v_c] where the weave and capsize curves are compared
 
 
-def _analyse_batch_algebraic(batch: _Batch, mats: ModelMatrices, v_min: float, v_max: float,
-                             g: float, area_wanted: bool = True,
-                             formation_wanted: bool = True) -> list[StabilityResult]:
-    """:func:`_analyse_batch` without a grid: crossings from the characteristic polynomial.
+def _algebraic_arrays(batch: _Batch, mats: ModelMatrices, v_min: float, v_max: float,
+                      g: float, area_wanted: bool = True,
+                      formation_wanted: bool = True) -> dict[str, np.ndarray]:
+    """The indexes of :func:`_analyse_batch_algebraic` as arrays, one entry per design.
 
-    Critical speeds come from :func:`~bikemodel.charpoly.boundary_crossings`. The
-    area integrates the real parts as the grid path does; the speeds where the
-    weave and capsize curves cross are bracketed on ``_N_SAMPLE`` Chebyshev points of
-    each design's own [v_w, v_c] and root-found. Wobble is unstable inside
-    (v_w, v_c) when it crosses there or, crossing nowhere inside, is unstable at the
-    middle of the range.
+    Keys ``v_w, v_c, area, wobble_unstable, v_f`` (length ``n_designs``) and
+    ``wobble_design, wobble_speed`` (every wobble crossing, sorted by design and
+    speed): what :class:`StabilityResult` holds, without building one per design
+    (the Sobol study reads these directly).
     """
     n_d = mats.M.shape[0]
     cs = boundary_crossings(mats, v_min=v_min, v_max=v_max, g=g, xtol=_XTOL)
@@ -494,8 +493,6 @@ def _analyse_batch_algebraic(batch: _Batch, mats: ModelMatrices, v_min: float, v
     v_f = (_formation_speeds(batch, mats, v_min, v_max, g) if formation_wanted
            else np.full(n_d, np.nan))
     dwob, rwob = cs.select(WOBBLE)
-    starts = np.searchsorted(dwob, np.arange(n_d + 1))
-    wobble = [tuple(float(x) for x in rwob[starts[i]:starts[i + 1]]) for i in range(n_d)]
 
     area = np.full(n_d, np.nan)
     ok = np.isfinite(v_w) & np.isfinite(v_c)
@@ -523,6 +520,28 @@ def _analyse_batch_algebraic(batch: _Batch, mats: ModelMatrices, v_min: float, v
             wob_unstable[todo] = mid > 0
             inside = (rwob > v_w[dwob]) & (rwob < v_c[dwob])
             wob_unstable[dwob[inside]] = True
+    return {"v_w": v_w, "v_c": v_c, "area": area, "wobble_unstable": wob_unstable,
+            "v_f": v_f, "wobble_design": dwob, "wobble_speed": rwob}
+
+
+def _analyse_batch_algebraic(batch: _Batch, mats: ModelMatrices, v_min: float, v_max: float,
+                             g: float, area_wanted: bool = True,
+                             formation_wanted: bool = True) -> list[StabilityResult]:
+    """:func:`_analyse_batch` without a grid: crossings from the characteristic polynomial.
+
+    Critical speeds come from :func:`~bikemodel.charpoly.boundary_crossings`. The
+    area integrates the real parts as the grid path does; the speeds where the
+    weave and capsize curves cross are bracketed on ``_N_SAMPLE`` Chebyshev points of
+    each design's own [v_w, v_c] and root-found. Wobble is unstable inside
+    (v_w, v_c) when it crosses there or, crossing nowhere inside, is unstable at the
+    middle of the range.
+    """
+    n_d = mats.M.shape[0]
+    out = _algebraic_arrays(batch, mats, v_min, v_max, g, area_wanted, formation_wanted)
+    v_w, v_c, area, v_f = out["v_w"], out["v_c"], out["area"], out["v_f"]
+    wob_unstable, dwob, rwob = out["wobble_unstable"], out["wobble_design"], out["wobble_speed"]
+    starts = np.searchsorted(dwob, np.arange(n_d + 1))
+    wobble = [tuple(float(x) for x in rwob[starts[i]:starts[i + 1]]) for i in range(n_d)]
     rng = v_c - v_w
     return [
         StabilityResult(
@@ -533,6 +552,39 @@ def _analyse_batch_algebraic(batch: _Batch, mats: ModelMatrices, v_min: float, v
         )
         for i in range(n_d)
     ]
+
+
+def stability_arrays(mats: ModelMatrices, *, v_min: float = 0.0, v_max: float = 10.0,
+                     g: float = BENCHMARK_GRAVITY, area: bool = True,
+                     chunk: int = 8192) -> dict[str, np.ndarray]:
+    """Weave and capsize speeds, area and wobble flag of stacked designs, as arrays.
+
+    The algebraic path of :func:`analyse_designs` for stacked model matrices, without
+    the weave formation speed and without a :class:`StabilityResult` per design (for
+    studies of 10^5 designs and more, which only need these columns).
+
+    Returns
+    -------
+    dict
+        ``weave_speed``, ``capsize_speed``, ``stable_area`` (``nan`` where
+        ``area=False`` and there is a range) and ``wobble_unstable_in_range`` (bool),
+        one entry per design, equal to the fields of ``analyse_designs(mats,
+        v_min=v_min, v_max=v_max, area=area, formation=False)``.
+    """
+    _check_range(v_min, v_max, 1.0)
+    if mats.M.ndim != 3:
+        raise ValueError("stacked model matrices need a leading design axis")
+    n_d = mats.M.shape[0]
+    compliant = mats.n_dof == 3
+    keys = ("weave_speed", "capsize_speed", "stable_area", "wobble_unstable_in_range")
+    res = {k: np.empty(n_d, dtype=bool if k.startswith("wobble") else float) for k in keys}
+    for s in range(0, n_d, chunk):
+        sub = ModelMatrices(*(getattr(mats, f)[s:s + chunk] for f in
+                              ("M", "C1", "K0", "K2", "C", "K")))
+        out = _algebraic_arrays(_Batch(sub, g, compliant), sub, v_min, v_max, g, area, False)
+        for k, src in zip(keys, ("v_w", "v_c", "area", "wobble_unstable")):
+            res[k][s:s + chunk] = out[src]
+    return res
 
 
 def _check_range(v_min: float, v_max: float, dv: float) -> np.ndarray:
