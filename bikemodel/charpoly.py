@@ -681,6 +681,24 @@ def _newton_bracketed(c: np.ndarray, dc: np.ndarray, a: np.ndarray, b: np.ndarra
     return out
 
 
+def _rows_matmul(x: np.ndarray, m: np.ndarray, block: int = 1024) -> np.ndarray:
+    """``x @ m`` for a tall ``x`` and a small ``m``, as a stack of ``block``-row products.
+
+    One product of 10^5 rows is threaded by OpenBLAS, whose threads spin for work
+    and on a busy 2-core machine made it 10x slower than one thread (3.8 against
+    0.4 ms for 16384 x 16 rows); the stacked products of 1024 rows stay on one
+    thread (the same dot products, summed in the kernel's own order).
+    """
+    n = x.shape[0]
+    full = n - n % block
+    out = np.empty((n, m.shape[1]))
+    if full:
+        out[:full] = (x[:full].reshape(-1, block, x.shape[1]) @ m).reshape(full, -1)
+    if n > full:
+        out[full:] = x[full:] @ m
+    return out
+
+
 #: Designs whose boundary polynomial is sampled in one pass of :func:`_roots_of`.
 _SAMPLE_BLOCK = 1024
 
@@ -718,8 +736,9 @@ def _roots_of(A: np.ndarray, kind: str, deg: int, v_min: float, v_max: float,
     scale = np.abs(vals).max(axis=1, keepdims=True)
     scale[scale == 0] = 1.0
     vals /= scale
-    row, lo, hi, cluster = real_roots(vals @ to_bern, tol=1e-3 * xtol / (v_max - v_min))
-    cheb = to_cheb.T @ vals[row].T  # (deg + 1, n_roots): coefficients first
+    row, lo, hi, cluster = real_roots(_rows_matmul(vals, to_bern),
+                                      tol=1e-3 * xtol / (v_max - v_min))
+    cheb = np.ascontiguousarray(_rows_matmul(vals[row], to_cheb).T)  # coefficients first
     dcheb = 2.0 * np.polynomial.chebyshev.chebder(cheb, axis=0)  # d/dt, x = 2 t - 1
     owner, piece = row // n_p, row % n_p
 
@@ -748,6 +767,16 @@ def _roots_of(A: np.ndarray, kind: str, deg: int, v_min: float, v_max: float,
         dup = np.zeros(owner.size, dtype=bool)
         dup[1:] = (owner[1:] == owner[:-1]) & (v[1:] - v[:-1] <= 2e-6 * (v_max - v_min))
         owner, v, delta = owner[~dup], v[~dup], delta[order][~dup]
+        if kind == "hopf":
+            # A zero of Delta_{N-1} where the two roots of zero sum are a real pair
+            # +-mu is no crossing (the caller drops it, on omega^2 = -mu^2 < 0): those
+            # clearly so at the estimate (omega^2 < -1e-6; every damped design has one
+            # near standstill) are dropped before the polish. Near omega^2 = 0, and
+            # where the frequency's quadratic has no real root (its -1 marker), the
+            # caller decides on the polished root as before.
+            x = _hopf_frequency(_eval(A[:, :, owner], v))
+            far = (x < -1e-6) & (x != -1.0)
+            owner, v, delta = owner[~far], v[~far], delta[~far]
         todo = np.ones(owner.size, dtype=bool)
         # a tight bracket first (the estimate is usually that good), then a wide one
         for width in (1e-3 * delta, delta):
@@ -1042,10 +1071,11 @@ def _crossings_chunk(mats: ModelMatrices, v_min: float, v_max: float, g: float, 
     deg = N * (N - 1) // 2 - (N // 2 if undamped else 0)
     H = _reduced(A) if undamped else A
     d, v = _roots_of(H, "hopf", deg, v_min, v_max, xtol)
-    x = _hopf_frequency(_eval(H[:, :, d], v))
+    aH = _eval(H[:, :, d], v)
+    x = _hopf_frequency(aH)
     real = x > 0
     d, v, x = d[real], v[real], x[real]
-    a = _eval(A[:, :, d], v)
+    a = aH[:, real] if H is A else _eval(A[:, :, d], v)
     da = _eval(dA[:, :, d], v)
     omega = np.sqrt(x)
     direction = np.sign(_lambda_rate(a, da, 1j * omega).real).astype(int)
