@@ -207,3 +207,24 @@ def test_figure_beside_correlation_bars(tmp_path, small_result):
     plt.close(fig)
     png = save_sobol_figure(res, tmp_path, corr)
     assert png.name == "small.png" and imread(png).shape[0] > 500
+
+
+@pytest.mark.parametrize("seed", [0, 7])
+def test_estimators_are_salibs_bit_for_bit(seed):
+    # the engine's own Saltelli/Jansen estimators and bootstrap (the shared parts
+    # computed once) against SALib's analyze on the same outputs
+    from SALib.analyze import sobol as salib
+
+    from bikemodel.sensitivity import _saltelli_analyze
+
+    d, n = 4, 256
+    rng = np.random.default_rng(5)
+    y = np.sin(rng.uniform(-3, 3, n * (d + 2))) + rng.uniform(0, 1, n * (d + 2)) ** 3
+    problem = {"num_vars": d, "names": list("abcd"), "bounds": [[0, 1]] * d}
+    np.random.seed(11)  # seed 0: both draw the resamples from numpy's global state
+    ref = salib.analyze(problem, y, calc_second_order=False, num_resamples=30,
+                        conf_level=0.9, seed=seed)
+    np.random.seed(11)
+    ours = _saltelli_analyze(y, d, 30, 0.9, seed)
+    for stat in ("S1", "S1_conf", "ST", "ST_conf"):
+        np.testing.assert_array_equal(ours[stat], np.asarray(ref[stat], dtype=float))
