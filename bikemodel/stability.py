@@ -213,9 +213,13 @@ def _refine(
         x = np.where(denom != 0, b[k] - fb[k] * (b[k] - a[k]) / np.where(denom != 0, denom, 1), 0)
         mid = 0.5 * (a[k] + b[k])
         width = b[k] - a[k]
-        # Fall back to bisection when the secant point is not strictly inside the bracket.
-        bad = ~np.isfinite(x) | (x <= a[k]) | (x >= b[k])
-        x = np.where(bad, mid, x)
+        # Fall back to bisection when the secant point is not finite; keep it at least
+        # xtol inside the bracket: a root within rounding of one end then gets
+        # bracketed to 2 xtol by the next step, where landing on (or past) the end
+        # bisected the whole bracket again and again (20+ passes on a few designs).
+        x = np.where(np.isfinite(x), x, mid)
+        inset = np.minimum(xtol, 0.25 * width)
+        x = np.clip(x, a[k] + inset, b[k] - inset)
         fx = fun(batch.modes(idx[k], x))
         # Converged when the bracket is tight or the new point moved the root
         # estimate by less than the tolerance (the secant step has then shrunk
@@ -640,7 +644,10 @@ def analyse_designs(
         a batch (``50000 // n_grid`` designs), split so every worker gets work.
     workers : int, optional
         Threads sharing the chunks (LAPACK releases the GIL); default
-        ``min(4, os.cpu_count())``.
+        ``min(4, os.cpu_count())`` for ``method="grid"`` and 1 for the algebraic
+        method, whose batches are short numpy passes that hold the GIL (two threads
+        were 0.6 s against 0.28 s for the paper's three campaigns on a shared 2-core
+        machine, and no faster on 8192 designs).
     method : {"algebraic", "grid"}, optional
         ``"algebraic"`` (default): every crossing from the characteristic
         polynomial's Routh-Hurwitz boundaries (:mod:`bikemodel.charpoly`), none
@@ -693,7 +700,7 @@ def analyse_designs(
     if chunk is not None and chunk < 1:
         raise ValueError(f"chunk must be at least 1, not {chunk!r}")
     if workers is None:
-        workers = min(4, os.cpu_count() or 1)
+        workers = 1 if method == "algebraic" else min(4, os.cpu_count() or 1)
     if workers < 1:
         raise ValueError(f"workers must be at least 1, not {workers!r}")
     if chunk is None and method == "algebraic":
@@ -723,8 +730,15 @@ def analyse_designs(
         return _analyse_batch(_Batch(mats, g, compliant), grid, v_min, v_max, area, formation)
 
     results: list[StabilityResult | None] = [None] * len(designs)
+    n_threads = min(workers, max(len(parts), 1))
+    if n_threads == 1:  # one batch or one worker: no pool to start and join
+        outs = map(run, parts)
+        for (members, _), out in zip(parts, outs):
+            for i, res in zip(members, out):
+                results[i] = res
+        return results  # type: ignore[return-value]
     # LAPACK releases the GIL, so threads share the batched eigenvalue work.
-    with ThreadPoolExecutor(max_workers=min(workers, max(len(parts), 1))) as pool:
+    with ThreadPoolExecutor(max_workers=n_threads) as pool:
         for (members, _), out in zip(parts, pool.map(run, parts)):
             for i, res in zip(members, out):
                 results[i] = res
