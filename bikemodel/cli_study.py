@@ -74,7 +74,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="how the least influential factor is chosen (default: area, the "
                    "index the paper calls more reliable)")
     p.add_argument("--workers", type=int, default=None, metavar="N",
-                   help="threads for the eigenvalue sweeps (default min(4, CPUs))")
+                   help="threads for the analysis (default 1: the algebraic critical speeds "
+                   "are short numpy passes that threads only slow down)")
     p.add_argument("--quiet", action="store_true",
                    help="no progress bar and no progress lines while drawing figures")
     p.set_defaults(func=_run)

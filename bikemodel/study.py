@@ -647,8 +647,9 @@ def run_study(defn: StudyDefinition, *, chunk: int | None = None, workers: int |
         ``chunk * (v_max/dv + 1)`` state matrices, the algebraic path about 60
         eigenproblems a design).
     workers : int, keyword-only
-        Threads of :func:`~bikemodel.stability.analyse_designs` (default
-        ``min(4, cpu_count)``); runs are handed over ``chunk * workers`` at a time.
+        Threads of :func:`~bikemodel.stability.analyse_designs` (default: its own,
+        one thread for the algebraic path); runs are handed over ``chunk * workers``
+        at a time.
     progress : callable, keyword-only
         Called with the number of runs finished after each chunk (e.g.
         ``tqdm.update``).
@@ -664,9 +665,8 @@ def run_study(defn: StudyDefinition, *, chunk: int | None = None, workers: int |
     if chunk is not None and (isinstance(chunk, bool) or not isinstance(chunk, int)
                               or chunk < 1):
         raise ParameterError(f"chunk must be a positive integer, not {chunk!r}")
-    if workers is None:
-        workers = min(4, os.cpu_count() or 1)
-    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
+                                or workers < 1):
         raise ParameterError(f"workers must be a positive integer, not {workers!r}")
     x = defn.design_matrix()
     _check_level_runs(defn, x)
@@ -675,7 +675,7 @@ def run_study(defn: StudyDefinition, *, chunk: int | None = None, workers: int |
     # with the algebraic critical speeds the Python-level building of one bicycle per
     # run would cost more than the analysis.
     mats = _run_matrices(defn, x)
-    block = max((chunk or 1024) * workers, 1024)
+    block = max((chunk or 1024) * (workers or 1), 1024)
     rows = []
     for start in range(0, x.shape[0], block):
         part = _take(mats, np.arange(start, min(start + block, x.shape[0])))
