@@ -52,6 +52,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .core.units import BENCHMARK_GRAVITY
+from .errors import ParameterError
 from .whipple import ModelMatrices
 
 __all__ = [
@@ -102,18 +103,21 @@ def _charpoly_last(mats: ModelMatrices, g: float) -> np.ndarray:
         return {key: np.asarray(x, dtype=float) for key, x in terms.items() if np.any(x)}
 
     E = [[entry(r, s) for s in range(n)] for r in range(n)]
-    if n == 2:
-        terms = [(1.0, _pmul(E[0][0], E[1][1])), (-1.0, _pmul(E[0][1], E[1][0]))]
-    else:
-        terms = [(sign, _pmul(_pmul(E[0][i], E[1][j]), E[2][k]))
-                 for (i, j, k), sign in (((0, 1, 2), 1.0), ((1, 2, 0), 1.0), ((2, 0, 1), 1.0),
-                                         ((0, 2, 1), -1.0), ((2, 1, 0), -1.0),
-                                         ((1, 0, 2), -1.0))]
     N = 2 * n
     out = np.zeros((N + 1, N + 1, M.shape[0]))
-    for sign, poly in terms:
-        for (i, j), x in poly.items():
-            out[N - i, j] += sign * x
+    # overflowing (1e300 kg) or nan matrices give non-finite coefficients, which the
+    # root finders refuse by design index (boundary_crossings): no warnings here
+    with np.errstate(over="ignore", invalid="ignore"):
+        if n == 2:
+            terms = [(1.0, _pmul(E[0][0], E[1][1])), (-1.0, _pmul(E[0][1], E[1][0]))]
+        else:
+            terms = [(sign, _pmul(_pmul(E[0][i], E[1][j]), E[2][k]))
+                     for (i, j, k), sign in (((0, 1, 2), 1.0), ((1, 2, 0), 1.0),
+                                             ((2, 0, 1), 1.0), ((0, 2, 1), -1.0),
+                                             ((2, 1, 0), -1.0), ((1, 0, 2), -1.0))]
+        for sign, poly in terms:
+            for (i, j), x in poly.items():
+                out[N - i, j] += sign * x
     return out
 
 
@@ -241,7 +245,8 @@ def hurwitz_determinant(a: np.ndarray) -> np.ndarray:
                 flat[:, s:s + _HURWITZ_BLOCK])
     weak |= ~np.isfinite(prod)
     if np.any(weak):
-        prod[weak] = np.linalg.det(_hurwitz_matrix(flat[:, weak]))
+        with np.errstate(over="ignore", invalid="ignore"):  # overflow stays inf: refused
+            prod[weak] = np.linalg.det(_hurwitz_matrix(flat[:, weak]))
     return prod.reshape(shape)
 
 
@@ -320,6 +325,8 @@ def double_root_candidates(mats: ModelMatrices, *, v_min: float, v_max: float,
     A = _charpoly_last(mats, g)
     if A.shape[0] != 5:
         raise ValueError("double_root_candidates takes rigid (2x2) model matrices")
+    _refuse_non_finite(~np.isfinite(A).all(axis=(0, 1)), None,
+                       "characteristic-polynomial coefficients are not all")
     return _roots_of(A, "disc", 12, float(v_min), float(v_max), xtol)
 
 
@@ -416,6 +423,11 @@ def real_roots(
     -------
     owner : ndarray of int
         Polynomial of each isolating interval.
+
+    Raises
+    ------
+    ValueError
+        A coefficient is not finite (it has no sign to count).
     lo, hi : ndarray
         The interval ``[lo, hi]``, holding exactly one simple root when ``cluster``
         is False (the values at its ends then have opposite signs).
@@ -436,6 +448,12 @@ def real_roots(
     reported as a cluster instead of being guessed.
     """
     B = np.asarray(bern, dtype=float)
+    finite = np.isfinite(B).all(axis=1)
+    if not finite.all():
+        # a nan coefficient has no sign: its intervals would be split at every level
+        # (2^max_levels of them)
+        raise ValueError(f"Bernstein coefficients must be finite; row "
+                         f"{int(np.flatnonzero(~finite)[0])} is not")
     owner = np.arange(B.shape[0])
     lo = np.zeros(B.shape[0])
     width = 1.0
@@ -707,7 +725,7 @@ _PIECES = (0.0, 0.125, 0.25, 0.5, 1.0)
 
 
 def _roots_of(A: np.ndarray, kind: str, deg: int, v_min: float, v_max: float,
-              xtol: float) -> tuple[np.ndarray, np.ndarray]:
+              xtol: float, ids: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """All zeros in [v_min, v_max] of one boundary polynomial of every design.
 
     On each piece of the range (breakpoints :data:`_PIECES`: the boundaries grow
@@ -733,6 +751,10 @@ def _roots_of(A: np.ndarray, kind: str, deg: int, v_min: float, v_max: float,
         # a[k, d, p, m] = sum_j A[k, j, d] v_pm^j, one matrix product
         a = (np.swapaxes(As, 1, 2) @ powers).reshape(A.shape[0], -1, deg + 1)
         vals[s * n_p:(s + As.shape[-1]) * n_p] = _kind_value(a, kind)
+    # finite coefficients whose boundary polynomial overflows (Delta_5 has degree 5
+    # in them): refused, naming the design (``ids``: the index of each, for messages)
+    _refuse_non_finite(~np.isfinite(vals).all(axis=1).reshape(n_d, n_p).any(axis=1), ids,
+                       "stability-boundary polynomial values are not all")
     scale = np.abs(vals).max(axis=1, keepdims=True)
     scale[scale == 0] = 1.0
     vals /= scale
@@ -915,6 +937,7 @@ def boundary_crossings(
     g: float = BENCHMARK_GRAVITY,
     xtol: float = 1e-12,
     chunk: int = 8192,
+    design_ids: np.ndarray | None = None,
 ) -> CrossingSet:
     """Every speed in ``[v_min, v_max]`` where a root crosses the imaginary axis.
 
@@ -932,11 +955,24 @@ def boundary_crossings(
     chunk : int, optional
         Designs per vectorised pass; memory stays flat in the number of designs
         (about 3 kB per rigid and 20 kB per compliant design of a pass).
+    design_ids : array of int, optional
+        The index to name for each design in error messages (default: its position;
+        a caller analysing a subset passes the designs' indices in its own list).
 
     Returns
     -------
     CrossingSet
         Sorted by design, then speed.
+
+    Raises
+    ------
+    ParameterError
+        A design whose characteristic-polynomial coefficients, or the values of its
+        boundary polynomials on the range, are not finite (inf or nan model
+        matrices, or a 1e300 kg part whose products overflow): the message names the
+        first such design's index (``design_ids``; and how many more there are). Such designs are
+        refused rather than given nan speeds: a nan has no sign, and the root
+        isolation would otherwise split its intervals at every level, without bound.
 
     Notes
     -----
@@ -970,11 +1006,14 @@ def boundary_crossings(
     if not (math.isfinite(v_min) and math.isfinite(v_max) and 0 <= v_min < v_max):
         raise ValueError(f"speed range must satisfy 0 <= v_min < v_max, not [{v_min}, {v_max}]")
     n_d = M.shape[0]
+    ids = np.arange(n_d) if design_ids is None else np.asarray(design_ids)
+    if ids.shape != (n_d,):
+        raise ValueError(f"design_ids must hold one index per design ({n_d}), not {ids.shape}")
     parts = []
     for s in range(0, n_d, chunk):
         sub = ModelMatrices(*(np.asarray(getattr(mats, f))[s:s + chunk] for f in
                               ("M", "C1", "K0", "K2", "C", "K")))
-        d, *rest = _crossings_chunk(sub, float(v_min), float(v_max), g, xtol)
+        d, *rest = _crossings_chunk(sub, float(v_min), float(v_max), g, xtol, ids[s:s + chunk])
         parts.append((d + s, *rest))
     fields = [np.concatenate([p[i] for p in parts]) for i in range(6)]
     return CrossingSet(*fields, n_designs=n_d)
@@ -1046,8 +1085,25 @@ def _rigid_chunk(A: np.ndarray, v_min: float, v_max: float):
     return tuple(f[order] for f in fields)
 
 
-def _crossings_chunk(mats: ModelMatrices, v_min: float, v_max: float, g: float, xtol: float):
+def _refuse_non_finite(bad: np.ndarray, ids: np.ndarray | None, what: str) -> None:
+    """:class:`ParameterError` naming the first design flagged in ``bad``.
+
+    ``ids`` holds the index to name for each design (default: its position).
+    """
+    if bad.any():
+        idx = np.flatnonzero(bad)
+        name = int(idx[0]) if ids is None else int(ids[idx[0]])
+        more = f" (and {idx.size - 1} more)" if idx.size > 1 else ""
+        raise ParameterError(f"design {name}{more}: its {what} finite "
+                             f"(model matrices too large or not numbers); check its "
+                             f"parameters")
+
+
+def _crossings_chunk(mats: ModelMatrices, v_min: float, v_max: float, g: float, xtol: float,
+                     ids: np.ndarray | None = None):
     A = _charpoly_last(mats, g)
+    _refuse_non_finite(~np.isfinite(A).all(axis=(0, 1)), ids,
+                       "characteristic-polynomial coefficients are not all")
     N = A.shape[0] - 1
     compliant = N == 6
     undamped = not np.any(mats.C)
@@ -1057,7 +1113,7 @@ def _crossings_chunk(mats: ModelMatrices, v_min: float, v_max: float, g: float, 
     out = []
 
     # real roots crossing zero: a_N(v) = 0
-    d, v = _roots_of(A[-1:], "real", N, v_min, v_max, xtol)  # a_N alone: its own row
+    d, v = _roots_of(A[-1:], "real", N, v_min, v_max, xtol, ids)  # a_N: its own row
     a = _eval(A[:, :, d], v)
     da = _eval(dA[:, :, d], v)
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -1070,7 +1126,7 @@ def _crossings_chunk(mats: ModelMatrices, v_min: float, v_max: float, g: float, 
     # pairs crossing the imaginary axis: Delta_{N-1}(v) = 0
     deg = N * (N - 1) // 2 - (N // 2 if undamped else 0)
     H = _reduced(A) if undamped else A
-    d, v = _roots_of(H, "hopf", deg, v_min, v_max, xtol)
+    d, v = _roots_of(H, "hopf", deg, v_min, v_max, xtol, ids)
     aH = _eval(H[:, :, d], v)
     x = _hopf_frequency(aH)
     real = x > 0

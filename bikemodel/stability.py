@@ -481,17 +481,18 @@ _N_SAMPLE = 9  # points of [v_w, v_c] where the weave and capsize curves are com
 
 
 def _algebraic_arrays(batch: _Batch, mats: ModelMatrices, v_min: float, v_max: float,
-                      g: float, area_wanted: bool = True,
-                      formation_wanted: bool = True) -> dict[str, np.ndarray]:
+                      g: float, area_wanted: bool = True, formation_wanted: bool = True,
+                      ids: np.ndarray | None = None) -> dict[str, np.ndarray]:
     """The indexes of :func:`_analyse_batch_algebraic` as arrays, one entry per design.
 
     Keys ``v_w, v_c, area, wobble_unstable, v_f`` (length ``n_designs``) and
     ``wobble_design, wobble_speed`` (every wobble crossing, sorted by design and
     speed): what :class:`StabilityResult` holds, without building one per design
-    (the Sobol study reads these directly).
+    (the Sobol study reads these directly). ``ids``: each design's index for error
+    messages.
     """
     n_d = mats.M.shape[0]
-    cs = boundary_crossings(mats, v_min=v_min, v_max=v_max, g=g, xtol=_XTOL)
+    cs = boundary_crossings(mats, v_min=v_min, v_max=v_max, g=g, xtol=_XTOL, design_ids=ids)
     v_w = cs.first(WEAVE, -1)
     v_c = cs.first(CAPSIZE, +1)
     v_f = (_formation_speeds(batch, mats, v_min, v_max, g) if formation_wanted
@@ -530,7 +531,8 @@ def _algebraic_arrays(batch: _Batch, mats: ModelMatrices, v_min: float, v_max: f
 
 def _analyse_batch_algebraic(batch: _Batch, mats: ModelMatrices, v_min: float, v_max: float,
                              g: float, area_wanted: bool = True,
-                             formation_wanted: bool = True) -> list[StabilityResult]:
+                             formation_wanted: bool = True,
+                             ids: np.ndarray | None = None) -> list[StabilityResult]:
     """:func:`_analyse_batch` without a grid: crossings from the characteristic polynomial.
 
     Critical speeds come from :func:`~bikemodel.charpoly.boundary_crossings`. The
@@ -541,7 +543,7 @@ def _analyse_batch_algebraic(batch: _Batch, mats: ModelMatrices, v_min: float, v
     middle of the range.
     """
     n_d = mats.M.shape[0]
-    out = _algebraic_arrays(batch, mats, v_min, v_max, g, area_wanted, formation_wanted)
+    out = _algebraic_arrays(batch, mats, v_min, v_max, g, area_wanted, formation_wanted, ids)
     v_w, v_c, area, v_f = out["v_w"], out["v_c"], out["area"], out["v_f"]
     wob_unstable, dwob, rwob = out["wobble_unstable"], out["wobble_design"], out["wobble_speed"]
     starts = np.searchsorted(dwob, np.arange(n_d + 1))
@@ -560,7 +562,8 @@ def _analyse_batch_algebraic(batch: _Batch, mats: ModelMatrices, v_min: float, v
 
 def stability_arrays(mats: ModelMatrices, *, v_min: float = 0.0, v_max: float = 10.0,
                      g: float = BENCHMARK_GRAVITY, area: bool = True,
-                     chunk: int = 8192) -> dict[str, np.ndarray]:
+                     chunk: int = 8192,
+                     design_ids: np.ndarray | None = None) -> dict[str, np.ndarray]:
     """Weave and capsize speeds, area and wobble flag of stacked designs, as arrays.
 
     The algebraic path of :func:`analyse_designs` for stacked model matrices, without
@@ -574,6 +577,13 @@ def stability_arrays(mats: ModelMatrices, *, v_min: float = 0.0, v_max: float = 
         ``area=False`` and there is a range) and ``wobble_unstable_in_range`` (bool),
         one entry per design, equal to the fields of ``analyse_designs(mats,
         v_min=v_min, v_max=v_max, area=area, formation=False)``.
+
+    Raises
+    ------
+    ParameterError
+        A design with non-finite characteristic-polynomial coefficients
+        (:func:`~bikemodel.charpoly.boundary_crossings`), named by its entry in
+        ``design_ids`` (default: its position in ``mats``).
     """
     _check_range(v_min, v_max, 1.0)
     if mats.M.ndim != 3:
@@ -585,7 +595,10 @@ def stability_arrays(mats: ModelMatrices, *, v_min: float = 0.0, v_max: float = 
     for s in range(0, n_d, chunk):
         sub = ModelMatrices(*(getattr(mats, f)[s:s + chunk] for f in
                               ("M", "C1", "K0", "K2", "C", "K")))
-        out = _algebraic_arrays(_Batch(sub, g, compliant), sub, v_min, v_max, g, area, False)
+        ids = (np.arange(s, s + sub.M.shape[0]) if design_ids is None
+               else np.asarray(design_ids)[s:s + chunk])
+        out = _algebraic_arrays(_Batch(sub, g, compliant), sub, v_min, v_max, g, area, False,
+                                ids)
         for k, src in zip(keys, ("v_w", "v_c", "area", "wobble_unstable")):
             res[k][s:s + chunk] = out[src]
     return res
@@ -726,7 +739,7 @@ def analyse_designs(
             mats = ModelMatrices.stack([model_matrices(designs[i], comps[i]) for i in members])
         if method == "algebraic":
             return _analyse_batch_algebraic(_Batch(mats, g, compliant), mats, v_min, v_max, g,
-                                            area, formation)
+                                            area, formation, np.asarray(members))
         return _analyse_batch(_Batch(mats, g, compliant), grid, v_min, v_max, area, formation)
 
     results: list[StabilityResult | None] = [None] * len(designs)

@@ -336,3 +336,42 @@ def test_stability_command_method_option(capsys):
         assert abs(out["algebraic"][key] - out["grid"][key]) < 1e-9
     assert main(["stability", "--method", "eigen"]) == 2
     assert "--method" in capsys.readouterr().err
+
+
+def _with_bad_design(factor, index=3, n=6):
+    """Stacked compliant benchmark matrices, design ``index``'s mass matrix times ``factor``."""
+    mats = stack([BENCH] * n, [Compliance.assembly()] * n)
+    M = mats.M.copy()
+    M[index] = M[index] * factor if np.isfinite(factor) else factor
+    return ModelMatrices(M, mats.C1, mats.K0, mats.K2, mats.C, mats.K)
+
+
+@pytest.mark.parametrize("factor", [np.nan, np.inf, 1e300])
+def test_non_finite_coefficients_are_refused_naming_the_design(factor):
+    # a nan has no sign: the root isolation once split its intervals at every level
+    # (a 1e300 kg level filled 24 GB); now a ParameterError names the design
+    import resource
+
+    from bikemodel.errors import ParameterError
+
+    before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    with pytest.raises(ParameterError, match=r"^design 3: .*coefficients are not all finite"):
+        boundary_crossings(_with_bad_design(factor), v_min=0.0, v_max=10.0)
+    # the index is the design's in the caller's list, also across chunks
+    with pytest.raises(ParameterError, match=r"^design 3: "):
+        analyse_designs(_with_bad_design(factor), chunk=2)
+    assert resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - before < 200_000  # kB
+
+
+def test_overflowing_boundary_polynomial_is_refused():
+    # finite coefficients (det M ~ 1e180) whose Hurwitz determinant (degree 5 in
+    # them) overflows on the range
+    from bikemodel.errors import ParameterError
+
+    with pytest.raises(ParameterError, match=r"^design 3: .*boundary polynomial values"):
+        boundary_crossings(_with_bad_design(1e60), v_min=0.0, v_max=10.0)
+
+
+def test_real_roots_refuses_nan_coefficients():
+    with pytest.raises(ValueError, match="row 1"):
+        real_roots(np.array([[1.0, -1.0, 1.0], [1.0, np.nan, -1.0]]))
