@@ -41,7 +41,13 @@ from typing import Protocol
 import numpy as np
 
 from .errors import ParameterError
-from .parameters import BicycleParameters
+from .parameters import (
+    _BOUNDED_BELOW,
+    _BOUNDS,
+    _COMPLIANCE_MAX,
+    BicycleParameters,
+    _bound_kind,
+)
 from .whipple import sincos
 
 __all__ = [
@@ -52,6 +58,7 @@ __all__ = [
     "WheelScaling",
     "build_parameter_columns",
     "build_parameters",
+    "check_compliance_columns",
     "front_frame_placement",
     "rotate_inertia_xz",
     "steer_axis_coordinates",
@@ -328,6 +335,8 @@ def build_parameter_columns(
     changes: Mapping[str, np.ndarray],
     *,
     rules: DesignRules | None = None,
+    first_index: int = 0,
+    item: str = "design",
 ) -> ParameterColumns:
     """Many design runs at once: :func:`build_parameters` vectorised over designs.
 
@@ -340,6 +349,9 @@ def build_parameter_columns(
     rules : DesignRules, keyword-only
         As in :func:`build_parameters`. A :class:`PowerLawWheelScaling` is applied to
         whole arrays; another wheel-scaling callable is called design by design.
+    first_index, item : keyword-only
+        Index of the first design and the word for one in error messages (a study
+        names its runs, ``item="run"``, as in its own list).
 
     Returns
     -------
@@ -351,7 +363,9 @@ def build_parameter_columns(
     ParameterError
         Unknown names, arrays of different lengths, or a design that is not physical
         (the checks of :class:`BicycleParameters` on masses, radii, wheelbase, steer
-        axis tilt, wheel and frame inertias, for every design at once).
+        axis tilt, wheel and frame inertias, and its bounds on the magnitude of every
+        length, mass and inertia, for every design at once). The message is the
+        record's, followed by the first such design and how many more there are.
     """
     rules = DesignRules() if rules is None else rules
     unknown = sorted(set(changes) - _FIELDS)
@@ -391,31 +405,92 @@ def build_parameter_columns(
     new.update(ch)
     cols = {f: np.broadcast_to(np.asarray(new.get(f, getattr(base, f)), dtype=float), (n,))
             for f in (fl.name for fl in fields(BicycleParameters))}
-    _check_columns(cols)
+    _check_columns(cols, first_index, item)
     return ParameterColumns(**cols)
 
 
-def _check_columns(cols: Mapping[str, np.ndarray]) -> None:
+def _fail(mask: np.ndarray, what: str, first_index: int, value: np.ndarray | None = None,
+          item: str = "design") -> None:
+    """ParameterError: ``what`` (``{value}``: the first flagged value), its first design.
+
+    Worded as the record's own message, then ``in design 12 (and 3 more)``.
+    """
+    if np.any(mask):
+        flagged = np.flatnonzero(mask)
+        i = int(flagged[0])
+        text = what.format(value=float(value[i])) if value is not None else what
+        more = f" (and {flagged.size - 1} more)" if flagged.size > 1 else ""
+        raise ParameterError(f"{text} in {item} {first_index + i}{more}")
+
+
+def _check_columns(cols: Mapping[str, np.ndarray], first_index: int = 0,
+                   item: str = "design") -> None:
     """The physical checks of :class:`BicycleParameters`, for all designs at once."""
-    def fail(mask: np.ndarray, what: str) -> None:
-        if np.any(mask):
-            i = int(np.flatnonzero(mask)[0])
-            raise ParameterError(f"{int(mask.sum())} design(s) not physical ({what}), "
-                                 f"first: design {i}")
+    def fail(mask: np.ndarray, what: str, value: np.ndarray | None = None) -> None:
+        _fail(mask, what, first_index, value, item)
     for name, v in cols.items():
-        fail(~np.isfinite(v), f"{name!r} not finite")
+        fail(~np.isfinite(v), f"bicycle parameter {name!r} must be finite, not {{value!r}}", v)
     for name in ("w", "rR", "rF", "mR", "mF", "mB", "mH", "IRxx", "IRyy", "IFxx", "IFyy"):
-        fail(cols[name] <= 0, f"{name!r} must be positive")
-    fail(~(np.abs(cols["lam"]) < np.pi / 2), "'lam' must lie strictly between -pi/2 and pi/2")
+        fail(cols[name] <= 0, f"bicycle parameter {name!r} must be positive, not {{value!r}}",
+             cols[name])
+    fail(~(np.abs(cols["lam"]) < np.pi / 2), "bicycle parameter 'lam' (steer axis tilt) must "
+         "lie strictly between -pi/2 and pi/2 rad, not {value!r}", cols["lam"])
     for tag in ("R", "F"):
         fail(cols[f"I{tag}yy"] > 2.0 * cols[f"I{tag}xx"] * (1.0 + 1e-12),
-             f"I{tag}yy <= 2 I{tag}xx")
+             f"bicycle parameters 'I{tag}yy' and 'I{tag}xx' break the triangle inequality "
+             f"of a symmetric wheel (I{tag}yy <= 2 I{tag}xx)")
     for frame in ("B", "H"):
         ixx, iyy, izz, ixz = (cols[f"I{frame}{a}"] for a in ("xx", "yy", "zz", "xz"))
+        names = f"'I{frame}xx', 'I{frame}yy', 'I{frame}zz', 'I{frame}xz'"
         mean, half = 0.5 * (ixx + izz), np.hypot(0.5 * (ixx - izz), ixz)
         lo, hi = mean - half, mean + half
-        fail((lo <= 0) | (iyy <= 0), f"frame {frame} inertia tensor not positive definite")
+        fail((lo <= 0) | (iyy <= 0), f"bicycle parameters {names} give an inertia tensor "
+             "that is not positive definite")
         p = np.stack([iyy, lo, hi], -1)
         p.sort(-1)
         fail(p[..., 0] + p[..., 1] < p[..., 2] * (1 - 1e-12),
-             f"frame {frame} principal moments break the triangle inequality")
+             f"bicycle parameters {names} break the triangle inequality")
+    # the record's bounds on magnitudes (BicycleParameters: a 1e300 kg rider passes
+    # the sign checks but overflows the model's matrices)
+    for name, v in cols.items():
+        kind = _bound_kind(name)
+        if kind is None:
+            continue
+        lo, hi = _BOUNDS[kind]
+        fail(np.abs(v) > hi, f"bicycle parameter {name!r} = {{value!r}} is beyond any bicycle "
+             f"(a {kind} of at most {hi:g} SI units)", v)
+        if name in _BOUNDED_BELOW:
+            fail(np.abs(v) < lo, f"bicycle parameter {name!r} = {{value!r}} is below any "
+                 f"bicycle (a {kind} of at least {lo:g} SI units)", v)
+
+
+def check_compliance_columns(k_beta: np.ndarray, c_beta: np.ndarray, h_W: np.ndarray, *,
+                             first_index: int = 0, item: str = "design") -> None:
+    """The checks of :class:`~bikemodel.parameters.Compliance` on columns, all at once.
+
+    Finite, ``k_beta > 0``, ``c_beta >= 0``, ``h_W >= 0`` and the record's upper
+    bounds (``k_beta <= 1e12``, ``c_beta <= 1e9``, ``h_W <= 10``), for the
+    vectorised studies that build one compliance per run as arrays.
+
+    Raises
+    ------
+    ParameterError
+        Worded as the record's message, naming the parameter, the first such
+        design (its index plus ``first_index``) and how many more there are.
+    """
+    cols = {"k_beta": k_beta, "c_beta": c_beta, "h_W": h_W}
+    cols = {k: np.atleast_1d(np.asarray(v, dtype=float)) for k, v in cols.items()}
+
+    def fail(mask: np.ndarray, what: str, name: str) -> None:
+        _fail(mask, what, first_index, np.broadcast_to(cols[name], mask.shape), item)
+    for name, v in cols.items():
+        fail(~np.isfinite(v), f"compliance parameter {name!r} must be finite, not {{value!r}}",
+             name)
+    fail(cols["k_beta"] <= 0, "compliance parameter 'k_beta' must be positive, not {value!r}",
+         "k_beta")
+    for name in ("c_beta", "h_W"):
+        fail(cols[name] < 0, f"compliance parameter {name!r} must not be negative, not "
+             f"{{value!r}}", name)
+    for name, hi in _COMPLIANCE_MAX:
+        fail(cols[name] > hi, f"compliance parameter {name!r} = {{value!r}} is beyond any "
+             f"bicycle (at most {hi:g} SI units)", name)

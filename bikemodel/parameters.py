@@ -76,11 +76,23 @@ _LENGTHS = ("w", "c", "rR", "rF", "xB", "zB", "xH", "zH")
 _MASSES = ("mR", "mF", "mB", "mH")
 
 
+def _bound_kind(name: str) -> str | None:
+    """``"length"``, ``"mass"`` or ``"inertia"``: which of :data:`_BOUNDS` applies (None: lam)."""
+    return ("length" if name in _LENGTHS else "mass" if name in _MASSES
+            else None if name == "lam" else "inertia")
+
+
+#: Parameters with a lower bound too (the model divides by them).
+_BOUNDED_BELOW = ("w", "rR", "rF")
+
+#: Largest compliance parameters [SI] (Compliance, and the vectorised study columns).
+_COMPLIANCE_MAX = (("k_beta", 1e12), ("c_beta", 1e9), ("h_W", 10.0))
+
+
 def _check_bounds(p: Any) -> None:
     for f in fields(p):
         name, v = f.name, getattr(p, f.name)
-        kind = ("length" if name in _LENGTHS else "mass" if name in _MASSES
-                else None if name == "lam" else "inertia")
+        kind = _bound_kind(name)
         if kind is None:
             continue
         lo, hi = _BOUNDS[kind]
@@ -89,7 +101,7 @@ def _check_bounds(p: Any) -> None:
                                  f"(a {kind} of at most {hi:g} SI units)")
         # lower bounds only where the model divides (wheelbase, wheel radii): a tiny
         # product of inertia or a light frame is odd but computable
-        if name in ("w", "rR", "rF") and abs(v) < lo:
+        if name in _BOUNDED_BELOW and abs(v) < lo:
             raise ParameterError(f"bicycle parameter {name!r} = {v!r} is below any "
                                  f"bicycle (a {kind} of at least {lo:g} SI units)")
 
@@ -344,7 +356,7 @@ class Compliance:
             )
         # beyond these the 3-DOF model's eigenvalues lose every digit (stiffness 1e300
         # gave a weave speed of 0.027 m/s); 1e12 N m/rad is already rigid to 1e-9
-        for name, hi in (("k_beta", 1e12), ("c_beta", 1e9), ("h_W", 10.0)):
+        for name, hi in _COMPLIANCE_MAX:
             if getattr(self, name) > hi:
                 raise ParameterError(f"compliance parameter {name!r} = "
                                      f"{getattr(self, name)!r} is beyond any bicycle "

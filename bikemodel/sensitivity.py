@@ -60,7 +60,7 @@ import numpy as np
 import pandas as pd
 
 from . import __version__
-from .design import DesignRules, build_parameter_columns
+from .design import DesignRules, build_parameter_columns, check_compliance_columns
 from .errors import ParameterError
 from .parameters import BicycleParameters, Compliance
 
@@ -465,35 +465,43 @@ class SobolResult:
         return t.sort_values("ST", ascending=False)
 
 
-def _stability_outputs(study: SobolStudy, x: np.ndarray) -> np.ndarray:
-    """Outputs and flags of a block of designs (columns: outputs, then three flags)."""
+def _stability_outputs(study: SobolStudy, x: np.ndarray, first: int = 0) -> np.ndarray:
+    """Outputs and flags of a block of designs (columns: outputs, then three flags).
+
+    ``first``: the run number of the block's first row, for error messages. The
+    sampled factor values pass the physical checks of the parameter records
+    (vectorised) before any matrix is built.
+    """
     from .compliant import compliant_matrices
     from .stability import stability_arrays
     from .whipple import whipple_matrices
 
     names = study.factor_names
     changes = {n: x[:, j] for j, n in enumerate(names) if n not in _COMPLIANCE_NAMES}
-    cols = build_parameter_columns(study.base, changes, rules=study.rules)
+    cols = build_parameter_columns(study.base, changes, rules=study.rules, first_index=first,
+                                   item="run")
     if study.compliance is None:
         mats = whipple_matrices(cols)
     else:
         comp = SimpleNamespace(**{
             n: x[:, names.index(n)] if n in names else getattr(study.compliance, n)
             for n in _COMPLIANCE_NAMES})
+        check_compliance_columns(comp.k_beta, comp.c_beta, comp.h_W, first_index=first,
+                                 item="run")
         mats = compliant_matrices(cols, comp)
 
-    def analyse(m: Any, v_max: float) -> tuple[np.ndarray, ...]:
+    def analyse(m: Any, v_max: float, ids: np.ndarray) -> tuple[np.ndarray, ...]:
         # the algebraic path of analyse_designs as columns: no result object per
         # design, and no weave formation speed (not an output)
-        res = stability_arrays(m, v_max=v_max, area=study.area)
+        res = stability_arrays(m, v_max=v_max, area=study.area, design_ids=first + ids)
         return (res["weave_speed"], res["capsize_speed"], res["stable_area"],
                 res["wobble_unstable_in_range"])
 
-    vw, vc, area, wob = analyse(mats, study.v_max)
+    vw, vc, area, wob = analyse(mats, study.v_max, np.arange(x.shape[0]))
     again = np.flatnonzero(~(np.isfinite(vw) & np.isfinite(vc)))
     if again.size and study.v_extend > study.v_max:
         sub = type(mats)(*(getattr(mats, f)[again] for f in ("M", "C1", "K0", "K2", "C", "K")))
-        for arr, new in zip((vw, vc, area, wob), analyse(sub, study.v_extend)):
+        for arr, new in zip((vw, vc, area, wob), analyse(sub, study.v_extend, again)):
             arr[again] = new
     top = max(study.v_max, study.v_extend)
     censored = ~(np.isfinite(vw) & np.isfinite(vc))
@@ -530,7 +538,7 @@ def run_sobol(study: SobolStudy, *, chunk: int = 16384,
     flag_store: list[np.ndarray] = []
 
     def model(x: np.ndarray) -> np.ndarray:
-        y = _stability_outputs(study, x)
+        y = _stability_outputs(study, x, first=sum(len(f) for f in flag_store))
         flag_store.append(y[:, len(outs):].astype(bool))
         return y[:, : len(outs)]
 

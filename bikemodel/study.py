@@ -592,36 +592,18 @@ def _take(mats: Any, idx: np.ndarray) -> Any:
     return ModelMatrices(*(getattr(mats, f)[idx] for f in ("M", "C1", "K0", "K2", "C", "K")))
 
 
-def _check_level_runs(defn: StudyDefinition, x: np.ndarray) -> None:
-    """Build one run per factor level as a validated :class:`BicycleParameters`.
-
-    The runs themselves are built as vectorised parameter columns, which skip the
-    record's physical bounds; so before any work, the first run at each level of each
-    factor goes through :meth:`StudyDefinition.run_inputs`, and an impossible level
-    (a 1e300 kg rider) is a :class:`ParameterError` naming the parameter, not a solver
-    that runs out of memory.
-    """
-    seen: set[int] = set()
-    for j, f in enumerate(defn.factors):
-        for level in f.levels:
-            rows = np.flatnonzero(x[:, j] == level)
-            if rows.size and int(rows[0]) not in seen:
-                seen.add(int(rows[0]))
-                defn.run_inputs(x[rows[0]])
-
-
 def _run_matrices(defn: StudyDefinition, x: np.ndarray) -> Any:
     """Stacked model matrices of every run of ``defn`` (rows of the design matrix ``x``)."""
     from types import SimpleNamespace
 
     from .compliant import model_matrices
-    from .design import build_parameter_columns
+    from .design import build_parameter_columns, check_compliance_columns
 
     n = x.shape[0]
     changes = {f.name: x[:, j] for j, f in enumerate(defn.factors) if f.name != "k_beta"}
     if not changes:  # only k_beta varies: the base bicycle in every run
         changes = {"mR": np.full(n, defn.base.mR)}
-    cols = build_parameter_columns(defn.base, changes, rules=defn.rules)
+    cols = build_parameter_columns(defn.base, changes, rules=defn.rules, item="run")
     comp = defn.compliance
     if comp is None:
         return model_matrices(cols)
@@ -629,8 +611,11 @@ def _run_matrices(defn: StudyDefinition, x: np.ndarray) -> Any:
     c = np.full(n, comp.c_beta)
     if "k_beta" in defn.factor_names:
         k = x[:, defn.factor_names.index("k_beta")].astype(float)
+        # the bounds of a Compliance record, on every run's stiffness at once
+        check_compliance_columns(k, c, comp.h_W, item="run")
         if defn.damping == "eq32":
             c = np.array([damping_from_stiffness(float(v)) for v in k])
+        check_compliance_columns(k, c, comp.h_W, item="run")
     return model_matrices(cols, SimpleNamespace(k_beta=k, c_beta=c, h_W=comp.h_W))
 
 
@@ -669,9 +654,9 @@ def run_study(defn: StudyDefinition, *, chunk: int | None = None, workers: int |
                                 or workers < 1):
         raise ParameterError(f"workers must be a positive integer, not {workers!r}")
     x = defn.design_matrix()
-    _check_level_runs(defn, x)
     # Every run's matrices at once (parameter columns, equal run by run to
-    # ``defn.run_inputs``), then the analysis in blocks of ``chunk * workers`` runs:
+    # ``defn.run_inputs`` and refused by the same physical bounds, so a 1e300 kg level
+    # is a ParameterError naming the parameter and run), then the analysis in blocks of ``chunk * workers`` runs:
     # with the algebraic critical speeds the Python-level building of one bicycle per
     # run would cost more than the analysis.
     mats = _run_matrices(defn, x)

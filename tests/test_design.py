@@ -157,3 +157,41 @@ def test_errors_name_the_parameter():
         PowerLawWheelScaling()(-0.3, WheelProperties(0.3, 2.0, 0.06, 0.12))
     with pytest.raises(ParameterError, match="correct_front_frame"):
         DesignRules(correct_front_frame="yes")
+
+
+@pytest.mark.parametrize("name, value, word", [("mB", 1e300, "beyond"), ("xB", -1e6, "beyond"),
+                                               ("w", 1e-300, "below"), ("mH", 2e5, "beyond"),
+                                               ("IBxx", 1e300, "positive definite")])
+def test_columns_apply_the_records_bounds(name, value, word):
+    # the vectorised build refuses what BicycleParameters refuses, with its message
+    # and the first such design (a 1e300 kg level used to reach the solver)
+    from bikemodel.design import build_parameter_columns
+
+    base = BicycleParameters.benchmark()
+    with pytest.raises(ParameterError) as record:
+        base.replace(**{name: value})
+    col = np.array([getattr(base, name), value, value])
+    with pytest.raises(ParameterError, match=word) as columns:
+        build_parameter_columns(base, {name: col}, first_index=10, item="run",
+                                rules=DesignRules(correct_front_frame=False))
+    text = str(columns.value)
+    assert repr(name) in text and text.endswith(" in run 11 (and 1 more)")
+    if name != "IBxx":  # the record also prints the principal moments of a frame
+        assert text == f"{record.value} in run 11 (and 1 more)"
+    else:
+        assert word in str(record.value)
+
+
+def test_compliance_columns_apply_the_records_bounds():
+    from bikemodel.design import check_compliance_columns
+    from bikemodel.parameters import Compliance
+
+    check_compliance_columns(np.array([2000.0, 5000.0]), 20.0, 0.1)
+    for k, c, h, name in ((1e300, 20.0, 0.1, "k_beta"), (2000.0, -1.0, 0.1, "c_beta"),
+                          (2000.0, 20.0, 11.0, "h_W"), (0.0, 20.0, 0.1, "k_beta"),
+                          (np.nan, 20.0, 0.1, "k_beta")):
+        with pytest.raises(ParameterError) as record:
+            Compliance(k, c, h)
+        with pytest.raises(ParameterError, match=f"'{name}'.*in design 1$"):
+            check_compliance_columns(np.array([2000.0, k]), np.array([20.0, c]), np.array([0.1, h]))
+        assert str(record.value).split(" ")[:3] == ["compliance", "parameter", f"'{name}'"]

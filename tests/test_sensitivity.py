@@ -228,3 +228,16 @@ def test_estimators_are_salibs_bit_for_bit(seed):
     ours = _saltelli_analyze(y, d, 30, 0.9, seed)
     for stat in ("S1", "S1_conf", "ST", "ST_conf"):
         np.testing.assert_array_equal(ours[stat], np.asarray(ref[stat], dtype=float))
+
+
+def test_impossible_factor_range_is_refused_naming_parameter_and_run():
+    # the sampled columns pass the records' bounds (vectorised) before any matrix
+    study = SobolStudy(name="heavy", factors=(SobolFactor("mB", 85.0, 1e300),
+                                              SobolFactor("k_beta", 2000.0, 1e300)),
+                       n_base=4, n_resamples=10)
+    with pytest.raises(ParameterError, match=r"'mB' = .* is beyond any bicycle .* in run \d+"):
+        run_sobol(study, chunk=3)
+    stiff = SobolStudy(name="stiff", factors=(SobolFactor("k_beta", 2000.0, 1e300),),
+                       n_base=4, n_resamples=10)
+    with pytest.raises(ParameterError, match=r"'k_beta' = .* is beyond any bicycle .* in run"):
+        run_sobol(stiff, chunk=3)
