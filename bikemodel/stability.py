@@ -562,13 +562,15 @@ def _analyse_batch_algebraic(batch: _Batch, mats: ModelMatrices, v_min: float, v
 
 def stability_arrays(mats: ModelMatrices, *, v_min: float = 0.0, v_max: float = 10.0,
                      g: float = BENCHMARK_GRAVITY, area: bool = True,
-                     chunk: int = 8192,
+                     chunk: int = 2048,
                      design_ids: np.ndarray | None = None) -> dict[str, np.ndarray]:
     """Weave and capsize speeds, area and wobble flag of stacked designs, as arrays.
 
     The algebraic path of :func:`analyse_designs` for stacked model matrices, without
     the weave formation speed and without a :class:`StabilityResult` per design (for
-    studies of 10^5 designs and more, which only need these columns).
+    studies of 10^5 designs and more, which only need these columns). Designs are
+    analysed ``chunk`` at a time (the area's eigenvalues of 8192 designs at once
+    added ~140 MB to the Sobol study's peak against 2048).
 
     Returns
     -------
