@@ -29,8 +29,9 @@ A root crosses the imaginary axis only where (Routh-Hurwitz)
 
 :func:`boundary_crossings` finds ALL real zeros of these polynomials in
 ``[v_min, v_max]`` with a certified isolation (Descartes' rule of signs on Bernstein
-coefficients with de Casteljau bisection), refines each to ~1e-13 m/s with Illinois
-iterations on the polynomial evaluated directly, and labels each crossing by the
+coefficients with de Casteljau bisection), refines each to ``xtol`` (1e-12 m/s) with
+Newton steps on the interpolant and Illinois iterations on the polynomial evaluated
+directly, and labels each crossing by the
 root that crosses: its frequency ``omega`` (the common root ``omega^2`` of the even
 and odd parts of ``p(i omega)``), its eigenvector, and the direction
 ``sign(d Re lambda / dv)`` from implicit differentiation,
