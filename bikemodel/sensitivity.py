@@ -214,20 +214,19 @@ def sobol_indices(
     Notes
     -----
     Sampling is SALib's ``sample.sobol`` (scrambled Sobol' sequence, Saltelli's
-    ``A, B, AB_i`` matrices, without second-order terms) and the estimators its
+    ``A, B, AB_i`` matrices, without second-order terms; :func:`_saltelli_sample`, the
+    same points without its Python loop) and the estimators its
     ``analyze.sobol``: ``S1`` of Saltelli et al. (2010, table 2 (b)) and ``ST`` of
     Jansen (1999, table 2 (f)), with its bootstrap (:func:`_saltelli_analyze`: the
     same arithmetic on the same resamples, equal to SALib's to the last bit, the
     parts shared by all factors computed once).
     """
-    from SALib.sample import sobol as sobol_sample  # lazy: heavy import
-
     n = _check_n_base(n_base)
     if isinstance(chunk, bool) or not isinstance(chunk, int) or chunk < 1:
         raise ParameterError(f"chunk must be a positive integer, not {chunk!r}")
     problem = {"num_vars": len(names), "names": list(names),
                "bounds": [[float(lo), float(hi)] for lo, hi in bounds]}
-    x = sobol_sample.sample(problem, n, calc_second_order=False, scramble=True, seed=seed)
+    x = _saltelli_sample(problem, n, seed)
     y = np.empty((x.shape[0], len(output_names)))
     for start in range(0, x.shape[0], chunk):
         part = np.asarray(model(x[start:start + chunk]), dtype=float)
@@ -248,6 +247,30 @@ def sobol_indices(
     table.columns = pd.MultiIndex.from_tuples(table.columns, names=["output", "stat"])
     return SobolIndices(table=table, samples=x, outputs=y, n_base=n, seed=seed,
                         n_resamples=n_resamples, conf_level=conf_level)
+
+
+def _saltelli_sample(problem: dict[str, Any], n: int, seed: int | None) -> np.ndarray:
+    """``SALib.sample.sobol.sample(problem, n, calc_second_order=False, scramble=True)``.
+
+    The same scrambled Sobol' points (``scipy.stats.qmc.Sobol`` of dimension ``2 d``,
+    seeded as SALib seeds it) laid out in Saltelli's rows ``A, AB_1 .. AB_d, B`` for
+    each base point and scaled by SALib's own ``scale_samples``, so the samples are
+    SALib's bit for bit (``tests/test_sensitivity.py``), without its Python loop over
+    the ``N (d + 2) d`` entries (0.6 s at N = 2^14, d = 11).
+    """
+    from SALib.util import scale_samples
+    from scipy.stats import qmc  # lazy: heavy import
+
+    d = problem["num_vars"]
+    base = qmc.Sobol(d=2 * d, scramble=True, seed=seed).random(n)
+    a, b = base[:, :d], base[:, d:]
+    rows = np.empty((n, d + 2, d))
+    rows[:, 0] = a
+    rows[:, 1:d + 1] = a[:, None, :]
+    k = np.arange(d)
+    rows[:, 1 + k, k] = b  # AB_k: A with column k from B
+    rows[:, d + 1] = b
+    return scale_samples(rows.reshape(n * (d + 2), d), problem)
 
 
 def _saltelli_analyze(Y: np.ndarray, D: int, num_resamples: int, conf_level: float,

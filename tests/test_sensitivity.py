@@ -241,3 +241,14 @@ def test_impossible_factor_range_is_refused_naming_parameter_and_run():
                        n_base=4, n_resamples=10)
     with pytest.raises(ParameterError, match=r"'k_beta' = .* is beyond any bicycle .* in run"):
         run_sobol(stiff, chunk=3)
+
+
+@pytest.mark.parametrize("seed", [0, 3])
+def test_samples_are_salibs_bit_for_bit(seed):
+    from SALib.sample import sobol as salib
+
+    from bikemodel.sensitivity import _saltelli_sample
+
+    problem = {"num_vars": 3, "names": ["a", "b", "c"], "bounds": [[0, 1], [-2, 5], [10, 11]]}
+    ref = salib.sample(dict(problem), 64, calc_second_order=False, scramble=True, seed=seed)
+    np.testing.assert_array_equal(_saltelli_sample(dict(problem), 64, seed), ref)
