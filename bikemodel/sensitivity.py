@@ -405,6 +405,9 @@ class SobolStudy:
             v = getattr(self, key)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise ParameterError(f"{key} must be a positive number, not {v!r}")
+        if isinstance(self.v_extend, bool) or not isinstance(self.v_extend, (int, float)) \
+                or not math.isfinite(self.v_extend):
+            raise ParameterError(f"v_extend must be a finite number, not {self.v_extend!r}")
         if not 0 < self.conf_level < 1:
             raise ParameterError(f"conf_level must lie in (0, 1), not {self.conf_level!r}")
         if isinstance(self.n_resamples, bool) or not isinstance(self.n_resamples, int) or \

@@ -587,7 +587,11 @@ def stability_arrays(mats: ModelMatrices, *, v_min: float = 0.0, v_max: float = 
         (:func:`~bikemodel.charpoly.boundary_crossings`), named by its entry in
         ``design_ids`` (default: its position in ``mats``).
     """
-    _check_range(v_min, v_max, 1.0)
+    for name, val in (("v_min", v_min), ("v_max", v_max)):
+        if not math.isfinite(val):
+            raise ValueError(f"{name} must be finite, not {val!r}")
+    if v_min < 0 or v_max <= v_min:  # no speed grid to build (_check_range's)
+        raise ValueError(f"speed range must satisfy 0 <= v_min < v_max, not [{v_min}, {v_max}]")
     if mats.M.ndim != 3:
         raise ValueError("stacked model matrices need a leading design axis")
     n_d = mats.M.shape[0]
