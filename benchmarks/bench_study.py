@@ -3,8 +3,8 @@
 Each design is analysed from 0 to 10 m/s (the default algebraic path) with
 weave, capsize and wobble speeds and the self-stability area
 (:func:`bikemodel.stability.analyse_designs`), designs handled ``chunk`` at a time
-by ``workers`` threads. Target (issue 5): under 5 s on a 2-core machine, memory
-bounded by the chunk size.
+by ``workers`` threads (default 1, the algebraic path's). Target (issue 5): under 5 s
+on a 2-core machine, memory bounded by the chunk size.
 
 Run: ``python benchmarks/bench_study.py [--workers N] [--chunk N] [--repeat N]``.
 """
@@ -31,7 +31,7 @@ def main() -> None:
     ap.add_argument("--chunk", type=int, default=None)
     ap.add_argument("--repeat", type=int, default=3)
     args = ap.parse_args()
-    print(f"cpus: {os.cpu_count()}, workers: {args.workers or min(4, os.cpu_count() or 1)}, "
+    print(f"cpus: {os.cpu_count()}, workers: {args.workers or 1}, "
           f"chunk: {args.chunk}")
     # Warm-up (imports, LAPACK initialisation), not timed.
     run_study(rigid_campaign(v_max=1.0, dv=0.1), chunk=args.chunk, workers=args.workers)
