@@ -29,8 +29,9 @@ A root crosses the imaginary axis only where (Routh-Hurwitz)
 
 :func:`boundary_crossings` finds ALL real zeros of these polynomials in
 ``[v_min, v_max]`` with a certified isolation (Descartes' rule of signs on Bernstein
-coefficients with de Casteljau bisection), refines each to ~1e-13 m/s with Illinois
-iterations on the polynomial evaluated directly, and labels each crossing by the
+coefficients with de Casteljau bisection), refines each to ``xtol`` (1e-12 m/s) with
+Newton steps on the interpolant and Illinois iterations on the polynomial evaluated
+directly, and labels each crossing by the
 root that crosses: its frequency ``omega`` (the common root ``omega^2`` of the even
 and odd parts of ``p(i omega)``), its eigenvector, and the direction
 ``sign(d Re lambda / dv)`` from implicit differentiation,
@@ -52,6 +53,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .core.units import BENCHMARK_GRAVITY
+from .errors import ParameterError
 from .whipple import ModelMatrices
 
 __all__ = [
@@ -102,18 +104,21 @@ def _charpoly_last(mats: ModelMatrices, g: float) -> np.ndarray:
         return {key: np.asarray(x, dtype=float) for key, x in terms.items() if np.any(x)}
 
     E = [[entry(r, s) for s in range(n)] for r in range(n)]
-    if n == 2:
-        terms = [(1.0, _pmul(E[0][0], E[1][1])), (-1.0, _pmul(E[0][1], E[1][0]))]
-    else:
-        terms = [(sign, _pmul(_pmul(E[0][i], E[1][j]), E[2][k]))
-                 for (i, j, k), sign in (((0, 1, 2), 1.0), ((1, 2, 0), 1.0), ((2, 0, 1), 1.0),
-                                         ((0, 2, 1), -1.0), ((2, 1, 0), -1.0),
-                                         ((1, 0, 2), -1.0))]
     N = 2 * n
     out = np.zeros((N + 1, N + 1, M.shape[0]))
-    for sign, poly in terms:
-        for (i, j), x in poly.items():
-            out[N - i, j] += sign * x
+    # overflowing (1e300 kg) or nan matrices give non-finite coefficients, which the
+    # root finders refuse by design index (boundary_crossings): no warnings here
+    with np.errstate(over="ignore", invalid="ignore"):
+        if n == 2:
+            terms = [(1.0, _pmul(E[0][0], E[1][1])), (-1.0, _pmul(E[0][1], E[1][0]))]
+        else:
+            terms = [(sign, _pmul(_pmul(E[0][i], E[1][j]), E[2][k]))
+                     for (i, j, k), sign in (((0, 1, 2), 1.0), ((1, 2, 0), 1.0),
+                                             ((2, 0, 1), 1.0), ((0, 2, 1), -1.0),
+                                             ((2, 1, 0), -1.0), ((1, 0, 2), -1.0))]
+        for sign, poly in terms:
+            for (i, j), x in poly.items():
+                out[N - i, j] += sign * x
     return out
 
 
@@ -229,24 +234,60 @@ def hurwitz_determinant(a: np.ndarray) -> np.ndarray:
     N = a.shape[0] - 1
     if N not in (4, 6):
         raise ValueError(f"expected 5 or 7 coefficients, got {N + 1}")
-    r1 = [a[i] for i in range(0, N + 1, 2)]
-    r2 = [a[i] for i in range(1, N + 1, 2)]
-    prod = r2[0]
-    weak = np.zeros(a.shape[1:], dtype=bool)
+    shape = a.shape[1:]
+    flat = a.reshape(N + 1, -1)
+    prod = np.empty(flat.shape[1])
+    weak = np.empty(flat.shape[1], dtype=bool)
+    routh = _routh4 if N == 4 else _routh6
+    # in blocks that stay in the cache: the elimination is a few dozen passes
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        for _ in range(N - 2):
-            c = r2[0]
-            # a pivot small against its neighbours in the array: elimination unsafe
-            weak |= ~(np.abs(c) > 1e-8 * (np.abs(r1[0]) + np.abs(r1[1]) + np.abs(r2[-1])))
-            new = [(c * r1[j + 1] - r1[0] * (r2[j + 1] if j + 1 < len(r2) else 0.0)) / c
-                   for j in range(len(r1) - 1)]
-            r1, r2 = r2, new
-            prod = prod * r2[0]
+        for s in range(0, flat.shape[1], _HURWITZ_BLOCK):
+            prod[s:s + _HURWITZ_BLOCK], weak[s:s + _HURWITZ_BLOCK] = routh(
+                flat[:, s:s + _HURWITZ_BLOCK])
     weak |= ~np.isfinite(prod)
     if np.any(weak):
-        prod = np.array(prod, dtype=float)
-        prod[weak] = np.linalg.det(_hurwitz_matrix(a[:, weak]))
-    return prod
+        with np.errstate(over="ignore", invalid="ignore"):  # overflow stays inf: refused
+            prod[weak] = np.linalg.det(_hurwitz_matrix(flat[:, weak]))
+    return prod.reshape(shape)
+
+
+_HURWITZ_BLOCK = 16384
+
+
+def _small(c: np.ndarray, x: np.ndarray, y: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """A Routh pivot ``c`` small against its neighbours ``x, y, z``: elimination unsafe."""
+    return ~(np.abs(c) > 1e-8 * (np.abs(x) + np.abs(y) + np.abs(z)))
+
+
+def _routh4(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Routh's array of a quartic: ``Delta_3 = a1 b1 c1`` and the weak-pivot flags."""
+    a0, a1, a2, a3, a4 = a
+    weak = _small(a1, a0, a2, a3)
+    b1 = (a1 * a2 - a0 * a3) / a1
+    weak |= _small(b1, a1, a3, a4)
+    c1 = (b1 * a3 - a1 * a4) / b1
+    return a1 * b1 * c1, weak
+
+
+def _routh6(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Routh's array of a sextic: ``Delta_5 = a1 b1 c1 d1 e1`` and the weak-pivot flags.
+
+    Rows ``[a0 a2 a4 a6] [a1 a3 a5] [b1 b2 a6] [c1 c2] [d1 a6] [e1]``: the
+    elimination of :func:`hurwitz_determinant` written out, without its products by
+    zero.
+    """
+    a0, a1, a2, a3, a4, a5, a6 = a
+    weak = _small(a1, a0, a2, a5)
+    b1 = (a1 * a2 - a0 * a3) / a1
+    b2 = (a1 * a4 - a0 * a5) / a1
+    weak |= _small(b1, a1, a3, a6)
+    c1 = (b1 * a3 - a1 * b2) / b1
+    c2 = (b1 * a5 - a1 * a6) / b1
+    weak |= _small(c1, b1, b2, c2)
+    d1 = (c1 * b2 - b1 * c2) / c1
+    weak |= _small(d1, c1, c2, a6)
+    e1 = (d1 * c2 - c1 * a6) / d1
+    return a1 * b1 * c1 * d1 * e1, weak
 
 
 def quartic_discriminant(a: np.ndarray) -> np.ndarray:
@@ -285,6 +326,8 @@ def double_root_candidates(mats: ModelMatrices, *, v_min: float, v_max: float,
     A = _charpoly_last(mats, g)
     if A.shape[0] != 5:
         raise ValueError("double_root_candidates takes rigid (2x2) model matrices")
+    _refuse_non_finite(~np.isfinite(A).all(axis=(0, 1)), None,
+                       "characteristic-polynomial coefficients are not all")
     return _roots_of(A, "disc", 12, float(v_min), float(v_max), xtol)
 
 
@@ -381,6 +424,11 @@ def real_roots(
     -------
     owner : ndarray of int
         Polynomial of each isolating interval.
+
+    Raises
+    ------
+    ValueError
+        A coefficient is not finite (it has no sign to count).
     lo, hi : ndarray
         The interval ``[lo, hi]``, holding exactly one simple root when ``cluster``
         is False (the values at its ends then have opposite signs).
@@ -401,6 +449,12 @@ def real_roots(
     reported as a cluster instead of being guessed.
     """
     B = np.asarray(bern, dtype=float)
+    finite = np.isfinite(B).all(axis=1)
+    if not finite.all():
+        # a nan coefficient has no sign: its intervals would be split at every level
+        # (2^max_levels of them)
+        raise ValueError(f"Bernstein coefficients must be finite; row "
+                         f"{int(np.flatnonzero(~finite)[0])} is not")
     owner = np.arange(B.shape[0])
     lo = np.zeros(B.shape[0])
     width = 1.0
@@ -446,6 +500,12 @@ def _illinois(fun, a: np.ndarray, b: np.ndarray, fa: np.ndarray, fb: np.ndarray,
     ``fun(k, x)`` evaluates the function of bracket ``k`` (index array) at ``x``.
     Stops when the bracket is narrower than ``xtol`` or an iterate moves by less
     than ``xtol`` (the secant steps then shrink superlinearly).
+
+    A secant step is kept at least ``xtol / 2`` inside the bracket: when the root lies
+    within rounding of one end (the step would land on it, or beyond), the next
+    evaluation half a tolerance inside either brackets it to ``xtol / 2`` or moves
+    the far end, instead of bisecting the whole bracket step after step (the
+    stagnation of the plain method when one end's value is already tiny).
     """
     a, b, fa, fb = (np.array(x, dtype=float) for x in (a, b, fa, fb))
     side = np.zeros(a.shape, dtype=int)
@@ -459,8 +519,10 @@ def _illinois(fun, a: np.ndarray, b: np.ndarray, fa: np.ndarray, fb: np.ndarray,
         denom = fb[k] - fa[k]
         with np.errstate(divide="ignore", invalid="ignore"):
             x = b[k] - fb[k] * (b[k] - a[k]) / denom
-        bad = ~np.isfinite(x) | (x <= a[k]) | (x >= b[k])
+        bad = ~np.isfinite(x)
         x = np.where(bad, 0.5 * (a[k] + b[k]), x)
+        inset = np.minimum(0.5 * xtol, 0.25 * (b[k] - a[k]))
+        x = np.clip(x, a[k] + inset, b[k] - inset)
         fx = fun(k, x)
         root[k] = x
         done = (fx == 0) | (np.abs(x - prev[k]) <= xtol)
@@ -577,29 +639,44 @@ def _interpolation(deg: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _clenshaw(c: np.ndarray, x: np.ndarray) -> np.ndarray:
-    """Chebyshev series ``sum_k c[:, k] T_k(x)`` per row (Clenshaw's recurrence)."""
+    """Chebyshev series ``sum_k c[k] T_k(x)`` per column (Clenshaw's recurrence).
+
+    ``c`` has the coefficients first, ``(deg + 1, n)``, so each step reads one
+    contiguous row.
+    """
     b1 = np.zeros_like(x)
     b2 = np.zeros_like(x)
     x2 = 2 * x
-    for k in range(c.shape[1] - 1, 0, -1):
-        b1, b2 = c[:, k] + x2 * b1 - b2, b1
-    return c[:, 0] + x * b1 - b2
+    for k in range(c.shape[0] - 1, 0, -1):
+        b1, b2 = c[k] + x2 * b1 - b2, b1
+    return c[0] + x * b1 - b2
 
 
 def _newton_bracketed(c: np.ndarray, dc: np.ndarray, a: np.ndarray, b: np.ndarray,
                       fa: np.ndarray, tol: float) -> np.ndarray:
     """Newton's method on Chebyshev series ``c`` (``x = 2 t - 1``) kept inside ``[a, b]``.
 
+    ``c`` and its derivative ``dc`` are ``(deg + 1, n)``, one bracket per column.
+
     Each bracket holds one simple root (``f(a) f(b) < 0``); a Newton step that leaves
     the bracket is replaced by bisection, and the bracket shrinks with every
     evaluation, so convergence is quadratic near the root and never lost.
     """
     a, b, fa = a.copy(), b.copy(), fa.copy()
-    x = 0.5 * (a + b)
+    # Start from the shorter of the Newton steps from the two ends (the nearer end in
+    # the linear model), not the midpoint: a root close to an end of a piece whose
+    # polynomial grows like a high power of t (the spurious zero of Delta_5 near
+    # standstill of every damped design) took 10-20 linearly converging steps.
+    fb = _clenshaw(c, 2 * b - 1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        sa = fa / _clenshaw(dc, 2 * a - 1)
+        sb = fb / _clenshaw(dc, 2 * b - 1)
+    x = np.where(np.abs(sa) <= np.abs(sb), a - sa, b - sb)
+    x = np.where(np.isfinite(x) & (x > a) & (x < b), x, 0.5 * (a + b))
     out = x.copy()
     k = np.arange(a.size)
     # below this the value is rounding noise: the root is as accurate as it can be
-    noise = 4 * np.finfo(float).eps * np.abs(c).sum(axis=1)
+    noise = 4 * np.finfo(float).eps * np.abs(c).sum(axis=0)
     for _ in range(100):
         f = _clenshaw(c, 2 * x - 1)
         df = _clenshaw(dc, 2 * x - 1)
@@ -617,17 +694,39 @@ def _newton_bracketed(c: np.ndarray, dc: np.ndarray, a: np.ndarray, b: np.ndarra
         live = ~done
         if not live.any():
             break
-        k, c, dc, a, b, fa, x = k[live], c[live], dc[live], a[live], b[live], fa[live], nxt[live]
+        k, c, dc, a, b, fa, x = (k[live], c[:, live], dc[:, live], a[live], b[live], fa[live],
+                                 nxt[live])
         noise = noise[live]
     return out
 
+
+def _rows_matmul(x: np.ndarray, m: np.ndarray, block: int = 1024) -> np.ndarray:
+    """``x @ m`` for a tall ``x`` and a small ``m``, as a stack of ``block``-row products.
+
+    One product of 10^5 rows is threaded by OpenBLAS, whose threads spin for work
+    and on a busy 2-core machine made it 10x slower than one thread (3.8 against
+    0.4 ms for 16384 x 16 rows); the stacked products of 1024 rows stay on one
+    thread (the same dot products, summed in the kernel's own order).
+    """
+    n = x.shape[0]
+    full = n - n % block
+    out = np.empty((n, m.shape[1]))
+    if full:
+        out[:full] = (x[:full].reshape(-1, block, x.shape[1]) @ m).reshape(full, -1)
+    if n > full:
+        out[full:] = x[full:] @ m
+    return out
+
+
+#: Designs whose boundary polynomial is sampled in one pass of :func:`_roots_of`.
+_SAMPLE_BLOCK = 1024
 
 #: Breakpoints (fractions of the speed range) of the pieces interpolated separately.
 _PIECES = (0.0, 0.125, 0.25, 0.5, 1.0)
 
 
 def _roots_of(A: np.ndarray, kind: str, deg: int, v_min: float, v_max: float,
-              xtol: float) -> tuple[np.ndarray, np.ndarray]:
+              xtol: float, ids: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """All zeros in [v_min, v_max] of one boundary polynomial of every design.
 
     On each piece of the range (breakpoints :data:`_PIECES`: the boundaries grow
@@ -644,16 +743,26 @@ def _roots_of(A: np.ndarray, kind: str, deg: int, v_min: float, v_max: float,
     n_p = p_lo.size
     h_p = p_hi - p_lo
     nodes = p_lo[:, None] + h_p[:, None] * _cheb_nodes(deg + 1)[None, :]  # (n_p, deg+1)
-    powers = nodes[..., None] ** np.arange(A.shape[1])  # (n_p, deg+1, n_j)
-    a = np.einsum("kjd,pmj->kdpm", A, powers)
-    vals = _kind_value(a, kind).reshape(n_d * n_p, deg + 1)  # row = design * n_p + piece
+    powers = (nodes.reshape(-1, 1) ** np.arange(A.shape[1])).T  # (n_j, n_p (deg+1))
+    to_bern, to_cheb = _interpolation(deg)
+    vals = np.empty((n_d * n_p, deg + 1))  # row = design * n_p + piece
+    # in blocks of designs whose values at the nodes stay in the cache
+    for s in range(0, n_d, _SAMPLE_BLOCK):
+        As = A[:, :, s:s + _SAMPLE_BLOCK]
+        # a[k, d, p, m] = sum_j A[k, j, d] v_pm^j, one matrix product
+        a = (np.swapaxes(As, 1, 2) @ powers).reshape(A.shape[0], -1, deg + 1)
+        vals[s * n_p:(s + As.shape[-1]) * n_p] = _kind_value(a, kind)
+    # finite coefficients whose boundary polynomial overflows (Delta_5 has degree 5
+    # in them): refused, naming the design (``ids``: the index of each, for messages)
+    _refuse_non_finite(~np.isfinite(vals).all(axis=1).reshape(n_d, n_p).any(axis=1), ids,
+                       "stability-boundary polynomial values are not all")
     scale = np.abs(vals).max(axis=1, keepdims=True)
     scale[scale == 0] = 1.0
-    vals = vals / scale
-    to_bern, to_cheb = _interpolation(deg)
-    row, lo, hi, cluster = real_roots(vals @ to_bern, tol=1e-3 * xtol / (v_max - v_min))
-    cheb = (vals @ to_cheb)[row]
-    dcheb = 2.0 * np.polynomial.chebyshev.chebder(cheb, axis=1)  # d/dt, x = 2 t - 1
+    vals /= scale
+    row, lo, hi, cluster = real_roots(_rows_matmul(vals, to_bern),
+                                      tol=1e-3 * xtol / (v_max - v_min))
+    cheb = np.ascontiguousarray(_rows_matmul(vals[row], to_cheb).T)  # coefficients first
+    dcheb = 2.0 * np.polynomial.chebyshev.chebder(cheb, axis=0)  # d/dt, x = 2 t - 1
     owner, piece = row // n_p, row % n_p
 
     t = 0.5 * (lo + hi)
@@ -661,8 +770,11 @@ def _roots_of(A: np.ndarray, kind: str, deg: int, v_min: float, v_max: float,
     ok = ~cluster & (ends[0] * ends[1] < 0)
     i = np.flatnonzero(ok)
     if i.size:
-        t[i] = _newton_bracketed(cheb[i], dcheb[i], lo[i], hi[i], ends[0, i],
-                                 0.1 * xtol / h_p[piece[i]].max())
+        # The polish below starts from a bracket of +-1e-9 of the piece around this
+        # estimate: Newton need not go further than a thousandth of it (closer, its
+        # steps only wander in the interpolant's rounding noise, up to 20 passes).
+        t[i] = _newton_bracketed(cheb[:, i], dcheb[:, i], lo[i], hi[i], ends[0, i],
+                                 max(0.1 * xtol / h_p[piece[i]].max(), 1e-12))
     h = h_p[piece]
     # clusters and rounding-level ends: a crossing only where the sign really changes
     keep = np.flatnonzero(ok | (ends[0] * ends[1] < 0))
@@ -678,6 +790,16 @@ def _roots_of(A: np.ndarray, kind: str, deg: int, v_min: float, v_max: float,
         dup = np.zeros(owner.size, dtype=bool)
         dup[1:] = (owner[1:] == owner[:-1]) & (v[1:] - v[:-1] <= 2e-6 * (v_max - v_min))
         owner, v, delta = owner[~dup], v[~dup], delta[order][~dup]
+        if kind == "hopf":
+            # A zero of Delta_{N-1} where the two roots of zero sum are a real pair
+            # +-mu is no crossing (the caller drops it, on omega^2 = -mu^2 < 0): those
+            # clearly so at the estimate (omega^2 < -1e-6; every damped design has one
+            # near standstill) are dropped before the polish. Near omega^2 = 0, and
+            # where the frequency's quadratic has no real root (its -1 marker), the
+            # caller decides on the polished root as before.
+            x = _hopf_frequency(_eval(A[:, :, owner], v))
+            far = (x < -1e-6) & (x != -1.0)
+            owner, v, delta = owner[~far], v[~far], delta[~far]
         todo = np.ones(owner.size, dtype=bool)
         # a tight bracket first (the estimate is usually that good), then a wide one
         for width in (1e-3 * delta, delta):
@@ -816,6 +938,7 @@ def boundary_crossings(
     g: float = BENCHMARK_GRAVITY,
     xtol: float = 1e-12,
     chunk: int = 8192,
+    design_ids: np.ndarray | None = None,
 ) -> CrossingSet:
     """Every speed in ``[v_min, v_max]`` where a root crosses the imaginary axis.
 
@@ -833,11 +956,24 @@ def boundary_crossings(
     chunk : int, optional
         Designs per vectorised pass; memory stays flat in the number of designs
         (about 3 kB per rigid and 20 kB per compliant design of a pass).
+    design_ids : array of int, optional
+        The index to name for each design in error messages (default: its position;
+        a caller analysing a subset passes the designs' indices in its own list).
 
     Returns
     -------
     CrossingSet
         Sorted by design, then speed.
+
+    Raises
+    ------
+    ParameterError
+        A design whose characteristic-polynomial coefficients, or the values of its
+        boundary polynomials on the range, are not finite (inf or nan model
+        matrices, or a 1e300 kg part whose products overflow): the message names the
+        first such design's index (``design_ids``; and how many more there are). Such designs are
+        refused rather than given nan speeds: a nan has no sign, and the root
+        isolation would otherwise split its intervals at every level, without bound.
 
     Notes
     -----
@@ -871,11 +1007,14 @@ def boundary_crossings(
     if not (math.isfinite(v_min) and math.isfinite(v_max) and 0 <= v_min < v_max):
         raise ValueError(f"speed range must satisfy 0 <= v_min < v_max, not [{v_min}, {v_max}]")
     n_d = M.shape[0]
+    ids = np.arange(n_d) if design_ids is None else np.asarray(design_ids)
+    if ids.shape != (n_d,):
+        raise ValueError(f"design_ids must hold one index per design ({n_d}), not {ids.shape}")
     parts = []
     for s in range(0, n_d, chunk):
         sub = ModelMatrices(*(np.asarray(getattr(mats, f))[s:s + chunk] for f in
                               ("M", "C1", "K0", "K2", "C", "K")))
-        d, *rest = _crossings_chunk(sub, float(v_min), float(v_max), g, xtol)
+        d, *rest = _crossings_chunk(sub, float(v_min), float(v_max), g, xtol, ids[s:s + chunk])
         parts.append((d + s, *rest))
     fields = [np.concatenate([p[i] for p in parts]) for i in range(6)]
     return CrossingSet(*fields, n_designs=n_d)
@@ -947,8 +1086,25 @@ def _rigid_chunk(A: np.ndarray, v_min: float, v_max: float):
     return tuple(f[order] for f in fields)
 
 
-def _crossings_chunk(mats: ModelMatrices, v_min: float, v_max: float, g: float, xtol: float):
+def _refuse_non_finite(bad: np.ndarray, ids: np.ndarray | None, what: str) -> None:
+    """:class:`ParameterError` naming the first design flagged in ``bad``.
+
+    ``ids`` holds the index to name for each design (default: its position).
+    """
+    if bad.any():
+        idx = np.flatnonzero(bad)
+        name = int(idx[0]) if ids is None else int(ids[idx[0]])
+        more = f" (and {idx.size - 1} more)" if idx.size > 1 else ""
+        raise ParameterError(f"design {name}{more}: its {what} finite "
+                             f"(model matrices too large or not numbers); check its "
+                             f"parameters")
+
+
+def _crossings_chunk(mats: ModelMatrices, v_min: float, v_max: float, g: float, xtol: float,
+                     ids: np.ndarray | None = None):
     A = _charpoly_last(mats, g)
+    _refuse_non_finite(~np.isfinite(A).all(axis=(0, 1)), ids,
+                       "characteristic-polynomial coefficients are not all")
     N = A.shape[0] - 1
     compliant = N == 6
     undamped = not np.any(mats.C)
@@ -958,7 +1114,7 @@ def _crossings_chunk(mats: ModelMatrices, v_min: float, v_max: float, g: float, 
     out = []
 
     # real roots crossing zero: a_N(v) = 0
-    d, v = _roots_of(A, "real", N, v_min, v_max, xtol)
+    d, v = _roots_of(A[-1:], "real", N, v_min, v_max, xtol, ids)  # a_N: its own row
     a = _eval(A[:, :, d], v)
     da = _eval(dA[:, :, d], v)
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -971,11 +1127,12 @@ def _crossings_chunk(mats: ModelMatrices, v_min: float, v_max: float, g: float, 
     # pairs crossing the imaginary axis: Delta_{N-1}(v) = 0
     deg = N * (N - 1) // 2 - (N // 2 if undamped else 0)
     H = _reduced(A) if undamped else A
-    d, v = _roots_of(H, "hopf", deg, v_min, v_max, xtol)
-    x = _hopf_frequency(_eval(H[:, :, d], v))
+    d, v = _roots_of(H, "hopf", deg, v_min, v_max, xtol, ids)
+    aH = _eval(H[:, :, d], v)
+    x = _hopf_frequency(aH)
     real = x > 0
     d, v, x = d[real], v[real], x[real]
-    a = _eval(A[:, :, d], v)
+    a = aH[:, real] if H is A else _eval(A[:, :, d], v)
     da = _eval(dA[:, :, d], v)
     omega = np.sqrt(x)
     direction = np.sign(_lambda_rate(a, da, 1j * omega).real).astype(int)

@@ -60,7 +60,7 @@ import numpy as np
 import pandas as pd
 
 from . import __version__
-from .design import DesignRules, build_parameter_columns
+from .design import DesignRules, build_parameter_columns, check_compliance_columns
 from .errors import ParameterError
 from .parameters import BicycleParameters, Compliance
 
@@ -214,19 +214,19 @@ def sobol_indices(
     Notes
     -----
     Sampling is SALib's ``sample.sobol`` (scrambled Sobol' sequence, Saltelli's
-    ``A, B, AB_i`` matrices, without second-order terms) and the estimators its
+    ``A, B, AB_i`` matrices, without second-order terms; :func:`_saltelli_sample`, the
+    same points without its Python loop) and the estimators its
     ``analyze.sobol``: ``S1`` of Saltelli et al. (2010, table 2 (b)) and ``ST`` of
-    Jansen (1999, table 2 (f)).
+    Jansen (1999, table 2 (f)), with its bootstrap (:func:`_saltelli_analyze`: the
+    same arithmetic on the same resamples, equal to SALib's to the last bit, the
+    parts shared by all factors computed once).
     """
-    from SALib.analyze import sobol as sobol_analyze  # lazy: heavy import
-    from SALib.sample import sobol as sobol_sample
-
     n = _check_n_base(n_base)
     if isinstance(chunk, bool) or not isinstance(chunk, int) or chunk < 1:
         raise ParameterError(f"chunk must be a positive integer, not {chunk!r}")
     problem = {"num_vars": len(names), "names": list(names),
                "bounds": [[float(lo), float(hi)] for lo, hi in bounds]}
-    x = sobol_sample.sample(problem, n, calc_second_order=False, scramble=True, seed=seed)
+    x = _saltelli_sample(problem, n, seed)
     y = np.empty((x.shape[0], len(output_names)))
     for start in range(0, x.shape[0], chunk):
         part = np.asarray(model(x[start:start + chunk]), dtype=float)
@@ -240,15 +240,98 @@ def sobol_indices(
                              f"{int(bad[:, col].sum())} run(s)")
     cols: dict[tuple[str, str], np.ndarray] = {}
     for k, out in enumerate(output_names):
-        si = sobol_analyze.analyze(problem, y[:, k], calc_second_order=False,
-                                   num_resamples=n_resamples, conf_level=conf_level,
-                                   seed=seed)
+        si = _saltelli_analyze(y[:, k], len(names), n_resamples, conf_level, seed)
         for stat in ("S1", "S1_conf", "ST", "ST_conf"):
-            cols[(out, stat)] = np.asarray(si[stat], dtype=float)
+            cols[(out, stat)] = si[stat]
     table = pd.DataFrame(cols, index=pd.Index(list(names), name="factor"))
     table.columns = pd.MultiIndex.from_tuples(table.columns, names=["output", "stat"])
     return SobolIndices(table=table, samples=x, outputs=y, n_base=n, seed=seed,
                         n_resamples=n_resamples, conf_level=conf_level)
+
+
+def _saltelli_sample(problem: dict[str, Any], n: int, seed: int | None) -> np.ndarray:
+    """``SALib.sample.sobol.sample(problem, n, calc_second_order=False, scramble=True)``.
+
+    The same scrambled Sobol' points (``scipy.stats.qmc.Sobol`` of dimension ``2 d``,
+    seeded as SALib seeds it) laid out in Saltelli's rows ``A, AB_1 .. AB_d, B`` for
+    each base point and scaled by SALib's own ``scale_samples``, so the samples are
+    SALib's bit for bit (``tests/test_sensitivity.py``), without its Python loop over
+    the ``N (d + 2) d`` entries (0.6 s at N = 2^14, d = 11).
+    """
+    from SALib.util import scale_samples
+    from scipy.stats import qmc  # lazy: heavy import
+
+    d = problem["num_vars"]
+    base = qmc.Sobol(d=2 * d, scramble=True, seed=seed).random(n)
+    a, b = base[:, :d], base[:, d:]
+    rows = np.empty((n, d + 2, d))
+    rows[:, 0] = a
+    rows[:, 1:d + 1] = a[:, None, :]
+    k = np.arange(d)
+    rows[:, 1 + k, k] = b  # AB_k: A with column k from B
+    rows[:, d + 1] = b
+    return scale_samples(rows.reshape(n * (d + 2), d), problem)
+
+
+def _saltelli_analyze(Y: np.ndarray, D: int, num_resamples: int, conf_level: float,
+                      seed: int | None) -> dict[str, np.ndarray]:
+    """``SALib.analyze.sobol.analyze(..., calc_second_order=False)`` of one output.
+
+    The same estimators, normalisation, resamples (``default_rng(seed).integers`` for
+    a true ``seed``, else ``numpy.random.randint``, as SALib draws them) and
+    arithmetic, operation for operation, so the results are SALib's bit for bit
+    (``tests/test_sensitivity.py`` checks it). SALib recomputes the resampled
+    ``A[r]``, ``B[r]``, their variance and range for each factor and each estimator
+    (4 D times); here they are computed once: 4.7 -> ~1 s for three outputs at
+    N = 2^14, d = 11.
+    """
+    from scipy.stats import norm  # already loaded by SALib's sampler
+
+    rng = np.random.default_rng(seed).integers if seed else np.random.randint
+    if Y.size % (D + 2):
+        raise ParameterError(f"{Y.size} model outputs are not N (d + 2) for d = {D}")
+    N = Y.size // (D + 2)
+    Y = (Y - Y.mean()) / Y.std()
+    step = D + 2
+    A = Y[0:Y.size:step]
+    B = Y[step - 1:Y.size:step]
+    AB = np.zeros((N, D))
+    for j in range(D):
+        AB[:, j] = Y[j + 1:Y.size:step]
+    r = rng(N, size=(N, num_resamples))
+    Z = norm.ppf(0.5 + conf_level / 2)
+    eps = np.finfo(float).eps
+
+    def shared(a: np.ndarray, b: np.ndarray) -> tuple[bool, np.ndarray]:
+        y = np.r_[a, b]
+        return bool(np.ptp(y) <= eps), np.var(y, axis=0)
+
+    def ratio(num: np.ndarray, var: np.ndarray) -> np.ndarray:
+        return np.divide(num, var, out=np.zeros_like(var, dtype=np.float64), where=var > eps)
+
+    const, var = shared(A, B)
+    Ar, Br = A[r], B[r]
+    const_r, var_r = shared(Ar, Br)
+    var_diff = np.ptp(np.r_[Ar, Br])
+    if const or const_r:
+        import warnings
+
+        warnings.warn("Constant values encountered, indicating model evaluations (or "
+                      "subset of evaluations) produced identical values.", stacklevel=3)
+    out = {k: np.zeros(D) for k in ("S1", "S1_conf", "ST", "ST_conf")}
+    for j in range(D):
+        ABj, ABr = AB[:, j], AB[r, j]
+        if not const:
+            out["S1"][j] = ratio(np.mean(B * (ABj - A), axis=0), var)
+            out["ST"][j] = ratio(0.5 * np.mean((A - ABj) ** 2, axis=0), var)
+        if var_diff != 0.0:
+            s1 = (np.zeros(var_r.shape) if const_r
+                  else ratio(np.mean(Br * (ABr - Ar), axis=0), var_r))
+            st = (np.zeros(var_r.shape) if const_r
+                  else ratio(0.5 * np.mean((Ar - ABr) ** 2, axis=0), var_r))
+            out["S1_conf"][j] = Z * s1.std(ddof=1)
+            out["ST_conf"][j] = Z * st.std(ddof=1)
+    return out
 
 
 # -- the bicycle study -------------------------------------------------------------------
@@ -322,6 +405,9 @@ class SobolStudy:
             v = getattr(self, key)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise ParameterError(f"{key} must be a positive number, not {v!r}")
+        if isinstance(self.v_extend, bool) or not isinstance(self.v_extend, (int, float)) \
+                or not math.isfinite(self.v_extend):
+            raise ParameterError(f"v_extend must be a finite number, not {self.v_extend!r}")
         if not 0 < self.conf_level < 1:
             raise ParameterError(f"conf_level must lie in (0, 1), not {self.conf_level!r}")
         if isinstance(self.n_resamples, bool) or not isinstance(self.n_resamples, int) or \
@@ -405,37 +491,43 @@ class SobolResult:
         return t.sort_values("ST", ascending=False)
 
 
-def _stability_outputs(study: SobolStudy, x: np.ndarray) -> np.ndarray:
-    """Outputs and flags of a block of designs (columns: outputs, then three flags)."""
+def _stability_outputs(study: SobolStudy, x: np.ndarray, first: int = 0) -> np.ndarray:
+    """Outputs and flags of a block of designs (columns: outputs, then three flags).
+
+    ``first``: the run number of the block's first row, for error messages. The
+    sampled factor values pass the physical checks of the parameter records
+    (vectorised) before any matrix is built.
+    """
     from .compliant import compliant_matrices
-    from .stability import analyse_designs
+    from .stability import stability_arrays
     from .whipple import whipple_matrices
 
     names = study.factor_names
     changes = {n: x[:, j] for j, n in enumerate(names) if n not in _COMPLIANCE_NAMES}
-    cols = build_parameter_columns(study.base, changes, rules=study.rules)
+    cols = build_parameter_columns(study.base, changes, rules=study.rules, first_index=first,
+                                   item="run")
     if study.compliance is None:
         mats = whipple_matrices(cols)
     else:
         comp = SimpleNamespace(**{
             n: x[:, names.index(n)] if n in names else getattr(study.compliance, n)
             for n in _COMPLIANCE_NAMES})
+        check_compliance_columns(comp.k_beta, comp.c_beta, comp.h_W, first_index=first,
+                                 item="run")
         mats = compliant_matrices(cols, comp)
 
-    def analyse(m: Any, v_max: float) -> tuple[np.ndarray, ...]:
-        # the formation speed of the weave pair is not an output: not computed
-        res = analyse_designs(m, v_max=v_max, dv=study.dv, area=study.area, formation=False)
-        vw = np.array([r.weave_speed for r in res])
-        vc = np.array([r.capsize_speed for r in res])
-        area = np.array([r.stable_area for r in res])
-        wob = np.array([r.wobble_unstable_in_range for r in res], dtype=bool)
-        return vw, vc, area, wob
+    def analyse(m: Any, v_max: float, ids: np.ndarray) -> tuple[np.ndarray, ...]:
+        # the algebraic path of analyse_designs as columns: no result object per
+        # design, and no weave formation speed (not an output)
+        res = stability_arrays(m, v_max=v_max, area=study.area, design_ids=first + ids)
+        return (res["weave_speed"], res["capsize_speed"], res["stable_area"],
+                res["wobble_unstable_in_range"])
 
-    vw, vc, area, wob = analyse(mats, study.v_max)
+    vw, vc, area, wob = analyse(mats, study.v_max, np.arange(x.shape[0]))
     again = np.flatnonzero(~(np.isfinite(vw) & np.isfinite(vc)))
     if again.size and study.v_extend > study.v_max:
         sub = type(mats)(*(getattr(mats, f)[again] for f in ("M", "C1", "K0", "K2", "C", "K")))
-        for arr, new in zip((vw, vc, area, wob), analyse(sub, study.v_extend)):
+        for arr, new in zip((vw, vc, area, wob), analyse(sub, study.v_extend, again)):
             arr[again] = new
     top = max(study.v_max, study.v_extend)
     censored = ~(np.isfinite(vw) & np.isfinite(vc))
@@ -472,7 +564,7 @@ def run_sobol(study: SobolStudy, *, chunk: int = 16384,
     flag_store: list[np.ndarray] = []
 
     def model(x: np.ndarray) -> np.ndarray:
-        y = _stability_outputs(study, x)
+        y = _stability_outputs(study, x, first=sum(len(f) for f in flag_store))
         flag_store.append(y[:, len(outs):].astype(bool))
         return y[:, : len(outs)]
 

@@ -73,6 +73,7 @@ __all__ = [
     "StabilityResult",
     "analyse_designs",
     "critical_speeds",
+    "stability_arrays",
     "stability_indexes",
 ]
 
@@ -212,9 +213,13 @@ def _refine(
         x = np.where(denom != 0, b[k] - fb[k] * (b[k] - a[k]) / np.where(denom != 0, denom, 1), 0)
         mid = 0.5 * (a[k] + b[k])
         width = b[k] - a[k]
-        # Fall back to bisection when the secant point is not strictly inside the bracket.
-        bad = ~np.isfinite(x) | (x <= a[k]) | (x >= b[k])
-        x = np.where(bad, mid, x)
+        # Fall back to bisection when the secant point is not finite; keep it at least
+        # xtol inside the bracket: a root within rounding of one end then gets
+        # bracketed to 2 xtol by the next step, where landing on (or past) the end
+        # bisected the whole bracket again and again (20+ passes on a few designs).
+        x = np.where(np.isfinite(x), x, mid)
+        inset = np.minimum(xtol, 0.25 * width)
+        x = np.clip(x, a[k] + inset, b[k] - inset)
         fx = fun(batch.modes(idx[k], x))
         # Converged when the bracket is tight or the new point moved the root
         # estimate by less than the tolerance (the secant step has then shrunk
@@ -475,27 +480,24 @@ def _first_per_design_into(out: np.ndarray, d: np.ndarray, v: np.ndarray) -> np.
 _N_SAMPLE = 9  # points of [v_w, v_c] where the weave and capsize curves are compared
 
 
-def _analyse_batch_algebraic(batch: _Batch, mats: ModelMatrices, v_min: float, v_max: float,
-                             g: float, area_wanted: bool = True,
-                             formation_wanted: bool = True) -> list[StabilityResult]:
-    """:func:`_analyse_batch` without a grid: crossings from the characteristic polynomial.
+def _algebraic_arrays(batch: _Batch, mats: ModelMatrices, v_min: float, v_max: float,
+                      g: float, area_wanted: bool = True, formation_wanted: bool = True,
+                      ids: np.ndarray | None = None) -> dict[str, np.ndarray]:
+    """The indexes of :func:`_analyse_batch_algebraic` as arrays, one entry per design.
 
-    Critical speeds come from :func:`~bikemodel.charpoly.boundary_crossings`. The
-    area integrates the real parts as the grid path does; the speeds where the
-    weave and capsize curves cross are bracketed on ``_N_SAMPLE`` Chebyshev points of
-    each design's own [v_w, v_c] and root-found. Wobble is unstable inside
-    (v_w, v_c) when it crosses there or, crossing nowhere inside, is unstable at the
-    middle of the range.
+    Keys ``v_w, v_c, area, wobble_unstable, v_f`` (length ``n_designs``) and
+    ``wobble_design, wobble_speed`` (every wobble crossing, sorted by design and
+    speed): what :class:`StabilityResult` holds, without building one per design
+    (the Sobol study reads these directly). ``ids``: each design's index for error
+    messages.
     """
     n_d = mats.M.shape[0]
-    cs = boundary_crossings(mats, v_min=v_min, v_max=v_max, g=g, xtol=_XTOL)
+    cs = boundary_crossings(mats, v_min=v_min, v_max=v_max, g=g, xtol=_XTOL, design_ids=ids)
     v_w = cs.first(WEAVE, -1)
     v_c = cs.first(CAPSIZE, +1)
     v_f = (_formation_speeds(batch, mats, v_min, v_max, g) if formation_wanted
            else np.full(n_d, np.nan))
     dwob, rwob = cs.select(WOBBLE)
-    starts = np.searchsorted(dwob, np.arange(n_d + 1))
-    wobble = [tuple(float(x) for x in rwob[starts[i]:starts[i + 1]]) for i in range(n_d)]
 
     area = np.full(n_d, np.nan)
     ok = np.isfinite(v_w) & np.isfinite(v_c)
@@ -523,6 +525,29 @@ def _analyse_batch_algebraic(batch: _Batch, mats: ModelMatrices, v_min: float, v
             wob_unstable[todo] = mid > 0
             inside = (rwob > v_w[dwob]) & (rwob < v_c[dwob])
             wob_unstable[dwob[inside]] = True
+    return {"v_w": v_w, "v_c": v_c, "area": area, "wobble_unstable": wob_unstable,
+            "v_f": v_f, "wobble_design": dwob, "wobble_speed": rwob}
+
+
+def _analyse_batch_algebraic(batch: _Batch, mats: ModelMatrices, v_min: float, v_max: float,
+                             g: float, area_wanted: bool = True,
+                             formation_wanted: bool = True,
+                             ids: np.ndarray | None = None) -> list[StabilityResult]:
+    """:func:`_analyse_batch` without a grid: crossings from the characteristic polynomial.
+
+    Critical speeds come from :func:`~bikemodel.charpoly.boundary_crossings`. The
+    area integrates the real parts as the grid path does; the speeds where the
+    weave and capsize curves cross are bracketed on ``_N_SAMPLE`` Chebyshev points of
+    each design's own [v_w, v_c] and root-found. Wobble is unstable inside
+    (v_w, v_c) when it crosses there or, crossing nowhere inside, is unstable at the
+    middle of the range.
+    """
+    n_d = mats.M.shape[0]
+    out = _algebraic_arrays(batch, mats, v_min, v_max, g, area_wanted, formation_wanted, ids)
+    v_w, v_c, area, v_f = out["v_w"], out["v_c"], out["area"], out["v_f"]
+    wob_unstable, dwob, rwob = out["wobble_unstable"], out["wobble_design"], out["wobble_speed"]
+    starts = np.searchsorted(dwob, np.arange(n_d + 1))
+    wobble = [tuple(float(x) for x in rwob[starts[i]:starts[i + 1]]) for i in range(n_d)]
     rng = v_c - v_w
     return [
         StabilityResult(
@@ -533,6 +558,56 @@ def _analyse_batch_algebraic(batch: _Batch, mats: ModelMatrices, v_min: float, v
         )
         for i in range(n_d)
     ]
+
+
+def stability_arrays(mats: ModelMatrices, *, v_min: float = 0.0, v_max: float = 10.0,
+                     g: float = BENCHMARK_GRAVITY, area: bool = True,
+                     chunk: int = 2048,
+                     design_ids: np.ndarray | None = None) -> dict[str, np.ndarray]:
+    """Weave and capsize speeds, area and wobble flag of stacked designs, as arrays.
+
+    The algebraic path of :func:`analyse_designs` for stacked model matrices, without
+    the weave formation speed and without a :class:`StabilityResult` per design (for
+    studies of 10^5 designs and more, which only need these columns). Designs are
+    analysed ``chunk`` at a time (the area's eigenvalues of 8192 designs at once
+    added ~140 MB to the Sobol study's peak against 2048).
+
+    Returns
+    -------
+    dict
+        ``weave_speed``, ``capsize_speed``, ``stable_area`` (``nan`` where
+        ``area=False`` and there is a range) and ``wobble_unstable_in_range`` (bool),
+        one entry per design, equal to the fields of ``analyse_designs(mats,
+        v_min=v_min, v_max=v_max, area=area, formation=False)``.
+
+    Raises
+    ------
+    ParameterError
+        A design with non-finite characteristic-polynomial coefficients
+        (:func:`~bikemodel.charpoly.boundary_crossings`), named by its entry in
+        ``design_ids`` (default: its position in ``mats``).
+    """
+    for name, val in (("v_min", v_min), ("v_max", v_max)):
+        if not math.isfinite(val):
+            raise ValueError(f"{name} must be finite, not {val!r}")
+    if v_min < 0 or v_max <= v_min:  # no speed grid to build (_check_range's)
+        raise ValueError(f"speed range must satisfy 0 <= v_min < v_max, not [{v_min}, {v_max}]")
+    if mats.M.ndim != 3:
+        raise ValueError("stacked model matrices need a leading design axis")
+    n_d = mats.M.shape[0]
+    compliant = mats.n_dof == 3
+    keys = ("weave_speed", "capsize_speed", "stable_area", "wobble_unstable_in_range")
+    res = {k: np.empty(n_d, dtype=bool if k.startswith("wobble") else float) for k in keys}
+    for s in range(0, n_d, chunk):
+        sub = ModelMatrices(*(getattr(mats, f)[s:s + chunk] for f in
+                              ("M", "C1", "K0", "K2", "C", "K")))
+        ids = (np.arange(s, s + sub.M.shape[0]) if design_ids is None
+               else np.asarray(design_ids)[s:s + chunk])
+        out = _algebraic_arrays(_Batch(sub, g, compliant), sub, v_min, v_max, g, area, False,
+                                ids)
+        for k, src in zip(keys, ("v_w", "v_c", "area", "wobble_unstable")):
+            res[k][s:s + chunk] = out[src]
+    return res
 
 
 def _check_range(v_min: float, v_max: float, dv: float) -> np.ndarray:
@@ -588,7 +663,10 @@ def analyse_designs(
         a batch (``50000 // n_grid`` designs), split so every worker gets work.
     workers : int, optional
         Threads sharing the chunks (LAPACK releases the GIL); default
-        ``min(4, os.cpu_count())``.
+        ``min(4, os.cpu_count())`` for ``method="grid"`` and 1 for the algebraic
+        method, whose batches are short numpy passes that hold the GIL (two threads
+        were 0.6 s against 0.28 s for the paper's three campaigns on a shared 2-core
+        machine, and no faster on 8192 designs).
     method : {"algebraic", "grid"}, optional
         ``"algebraic"`` (default): every crossing from the characteristic
         polynomial's Routh-Hurwitz boundaries (:mod:`bikemodel.charpoly`), none
@@ -641,7 +719,7 @@ def analyse_designs(
     if chunk is not None and chunk < 1:
         raise ValueError(f"chunk must be at least 1, not {chunk!r}")
     if workers is None:
-        workers = min(4, os.cpu_count() or 1)
+        workers = 1 if method == "algebraic" else min(4, os.cpu_count() or 1)
     if workers < 1:
         raise ValueError(f"workers must be at least 1, not {workers!r}")
     if chunk is None and method == "algebraic":
@@ -667,12 +745,19 @@ def analyse_designs(
             mats = ModelMatrices.stack([model_matrices(designs[i], comps[i]) for i in members])
         if method == "algebraic":
             return _analyse_batch_algebraic(_Batch(mats, g, compliant), mats, v_min, v_max, g,
-                                            area, formation)
+                                            area, formation, np.asarray(members))
         return _analyse_batch(_Batch(mats, g, compliant), grid, v_min, v_max, area, formation)
 
     results: list[StabilityResult | None] = [None] * len(designs)
+    n_threads = min(workers, max(len(parts), 1))
+    if n_threads == 1:  # one batch or one worker: no pool to start and join
+        outs = map(run, parts)
+        for (members, _), out in zip(parts, outs):
+            for i, res in zip(members, out):
+                results[i] = res
+        return results  # type: ignore[return-value]
     # LAPACK releases the GIL, so threads share the batched eigenvalue work.
-    with ThreadPoolExecutor(max_workers=min(workers, max(len(parts), 1))) as pool:
+    with ThreadPoolExecutor(max_workers=n_threads) as pool:
         for (members, _), out in zip(parts, pool.map(run, parts)):
             for i, res in zip(members, out):
                 results[i] = res

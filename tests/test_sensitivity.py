@@ -207,3 +207,48 @@ def test_figure_beside_correlation_bars(tmp_path, small_result):
     plt.close(fig)
     png = save_sobol_figure(res, tmp_path, corr)
     assert png.name == "small.png" and imread(png).shape[0] > 500
+
+
+@pytest.mark.parametrize("seed", [0, 7])
+def test_estimators_are_salibs_bit_for_bit(seed):
+    # the engine's own Saltelli/Jansen estimators and bootstrap (the shared parts
+    # computed once) against SALib's analyze on the same outputs
+    from SALib.analyze import sobol as salib
+
+    from bikemodel.sensitivity import _saltelli_analyze
+
+    d, n = 4, 256
+    rng = np.random.default_rng(5)
+    y = np.sin(rng.uniform(-3, 3, n * (d + 2))) + rng.uniform(0, 1, n * (d + 2)) ** 3
+    problem = {"num_vars": d, "names": list("abcd"), "bounds": [[0, 1]] * d}
+    np.random.seed(11)  # seed 0: both draw the resamples from numpy's global state
+    ref = salib.analyze(problem, y, calc_second_order=False, num_resamples=30,
+                        conf_level=0.9, seed=seed)
+    np.random.seed(11)
+    ours = _saltelli_analyze(y, d, 30, 0.9, seed)
+    for stat in ("S1", "S1_conf", "ST", "ST_conf"):
+        np.testing.assert_array_equal(ours[stat], np.asarray(ref[stat], dtype=float))
+
+
+def test_impossible_factor_range_is_refused_naming_parameter_and_run():
+    # the sampled columns pass the records' bounds (vectorised) before any matrix
+    study = SobolStudy(name="heavy", factors=(SobolFactor("mB", 85.0, 1e300),
+                                              SobolFactor("k_beta", 2000.0, 1e300)),
+                       n_base=4, n_resamples=10)
+    with pytest.raises(ParameterError, match=r"'mB' = .* is beyond any bicycle .* in run \d+"):
+        run_sobol(study, chunk=3)
+    stiff = SobolStudy(name="stiff", factors=(SobolFactor("k_beta", 2000.0, 1e300),),
+                       n_base=4, n_resamples=10)
+    with pytest.raises(ParameterError, match=r"'k_beta' = .* is beyond any bicycle .* in run"):
+        run_sobol(stiff, chunk=3)
+
+
+@pytest.mark.parametrize("seed", [0, 3])
+def test_samples_are_salibs_bit_for_bit(seed):
+    from SALib.sample import sobol as salib
+
+    from bikemodel.sensitivity import _saltelli_sample
+
+    problem = {"num_vars": 3, "names": ["a", "b", "c"], "bounds": [[0, 1], [-2, 5], [10, 11]]}
+    ref = salib.sample(dict(problem), 64, calc_second_order=False, scramble=True, seed=seed)
+    np.testing.assert_array_equal(_saltelli_sample(dict(problem), 64, seed), ref)
