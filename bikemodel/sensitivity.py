@@ -316,8 +316,8 @@ def _saltelli_analyze(Y: np.ndarray, D: int, num_resamples: int, conf_level: flo
     if const or const_r:
         import warnings
 
-        warnings.warn("Constant values encountered, indicating model evaluations (or "
-                      "subset of evaluations) produced identical values.", stacklevel=3)
+        warnings.warn("every model output of the study (or of a bootstrap resample) is "
+                      "the same value: its Sobol indices are set to 0", stacklevel=3)
     out = {k: np.zeros(D) for k in ("S1", "S1_conf", "ST", "ST_conf")}
     for j in range(D):
         ABj, ABr = AB[:, j], AB[r, j]
