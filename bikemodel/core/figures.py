@@ -10,6 +10,7 @@ GIL, so threads would not help.
 from __future__ import annotations
 
 import contextlib
+import gc
 import os
 import pickle
 import signal
@@ -112,6 +113,9 @@ class FigureWorkers:
         are the same either way.
     max_workers : int, optional
         Default: the number of CPUs this process may run on.
+    nice : int
+        Niceness added to each worker (:func:`os.nice`), so that the caller's own work
+        keeps its core and the figures take the idle ones.
 
     Notes
     -----
@@ -119,11 +123,13 @@ class FigureWorkers:
     output nor runs its exit handlers; on Linux it is killed if the parent dies.
     """
 
-    def __init__(self, *, parallel: bool | None = None, max_workers: int | None = None):
+    def __init__(self, *, parallel: bool | None = None, max_workers: int | None = None,
+                 nice: int = 10):
         if parallel is None:
             parallel = hasattr(os, "fork") and threading.active_count() == 1
         self.parallel = bool(parallel)
         self.max_workers = max_workers or _cpus()
+        self.nice = int(nice)
         self._running: dict[int, tuple[int, Path]] = {}
         self._failed: list[BaseException | str] = []
 
@@ -153,12 +159,22 @@ class FigureWorkers:
             self._reap(block=True)
         read_end, write_end = os.pipe()
         parent = os.getpid()
+        # Objects alive now go to the collector's permanent generation while forking: a
+        # worker's collections then never walk (and so never copy, page by page) the
+        # whole inherited heap, which doubled the cost of a figure.
+        gc.freeze()
         pid = os.fork()
+        if pid != 0:
+            gc.unfreeze()
         if pid == 0:  # the worker
             code = 1
             try:
                 os.close(read_end)
                 _die_with_parent(parent)
+                # below the parent, whose own work (the next step of the run) is usually
+                # what the command waits for; the figures fill the idle cores
+                with contextlib.suppress(OSError, AttributeError):
+                    os.nice(self.nice)
                 save_figure(make(), target, dpi=dpi, **savefig_kw)
                 code = 0
             except BaseException as exc:  # noqa: BLE001 - reported to the parent, which raises
