@@ -32,7 +32,9 @@ def test_spellings_of_vendors_and_textbooks(text, quantity, factor):
 
 
 @pytest.mark.parametrize("text", ["", "m/", "(m/s", "m/s)", "m^", "furlong/N", "mV/N", "m^2",
-                                  "kg", "Acceleration/Force", "m/s^3"])
+                                  "kg", "Acceleration/Force", "m/s^3", "(" * 5000 + "m" + ")" * 5000,
+                                  "m*" * 5000 + "m", "m^99999999999999999999",
+                                  "mm^400/mm^399"])
 def test_malformed_or_foreign_units_measure_nothing(text):
     assert unit_quantity(text, ("acceleration", "accelerance", "force", "receptance",
                                 "mobility", "velocity", "displacement")) is None

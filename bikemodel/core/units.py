@@ -106,6 +106,8 @@ def parse_unit(text: str) -> tuple[float, Dimensions]:
     s = str(text).strip().translate(_SUPERSCRIPTS)
     if not s:
         raise ValueError("empty unit")
+    if len(s) > 80 or s.count("(") > 8:  # a units field, not a program (and no deep recursion)
+        raise ValueError(f"unit {s[:20]!r}... is too long or too deeply nested to be a unit")
     pos = 0
 
     def peek() -> str:
@@ -132,7 +134,10 @@ def parse_unit(text: str) -> tuple[float, Dimensions]:
             pos += 1
         if start == pos or not s[start:pos].lstrip("+-"):
             raise ValueError(f"no exponent after position {start} in {text!r}")
-        return int(s[start:pos])
+        e = int(s[start:pos])
+        if abs(e) > 9:
+            raise ValueError(f"exponent {e} in {text!r} is not a unit's")
+        return e
 
     def factor() -> tuple[float, list[int]]:
         nonlocal pos
