@@ -45,6 +45,8 @@ from .study import (
 if TYPE_CHECKING:
     from tqdm import tqdm
 
+    from .core.figures import FigureWorkers
+
 __all__ = ["register"]
 
 
@@ -108,9 +110,14 @@ def _run(args: argparse.Namespace) -> int:
                                     progress=bar.update)
     files: dict[str, dict[str, str]] = {}
     if out_dir is not None:
-        for name, res in results.items():
-            files[name] = {k: str(v) for k, v in
-                           _write(res, out_dir, args.plot, quiet=args.quiet).items()}
+        from .core.figures import FigureWorkers
+
+        # every campaign's figures go to one set of workers, drawn while the next
+        # campaign's files are written; waited for before anything is printed
+        with FigureWorkers(max_workers=4) as workers:
+            for name, res in results.items():
+                files[name] = {k: str(v) for k, v in _write(
+                    res, out_dir, args.plot, quiet=args.quiet, workers=workers).items()}
     if args.json:
         print(json.dumps({name: _summary_dict(res, args.criterion, files.get(name, {}))
                           for name, res in results.items()}, indent=2, allow_nan=False))
@@ -126,12 +133,15 @@ def _run(args: argparse.Namespace) -> int:
 def _bar(total: int, quiet: bool) -> tqdm:
     from tqdm import tqdm
 
+    # no monitor thread: the figures are drawn by forked workers, which a threaded
+    # process does not start (bikemodel.core.figures.FigureWorkers)
+    tqdm.monitor_interval = 0
     return tqdm(total=total, unit="run", desc="study", file=sys.stderr, disable=quiet,
                 leave=False)
 
 
-def _write(res: StudyResult, folder: Path, plot: bool, *, quiet: bool = False
-           ) -> dict[str, Path]:
+def _write(res: StudyResult, folder: Path, plot: bool, *, quiet: bool = False,
+           workers: FigureWorkers | None = None) -> dict[str, Path]:
     from .studyio import save_study
 
     out: dict[str, Path] = dict(save_study(res, folder))
@@ -153,7 +163,7 @@ def _write(res: StudyResult, folder: Path, plot: bool, *, quiet: bool = False
             if not quiet:
                 print(f"bikemodel study: drawing {folder / name}", file=sys.stderr, flush=True)
 
-        out.update(save_study_figures(res, folder, progress=drawing))
+        out.update(save_study_figures(res, folder, progress=drawing, workers=workers))
     return out
 
 

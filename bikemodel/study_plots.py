@@ -18,7 +18,7 @@ from matplotlib.axes import Axes
 from matplotlib.container import BarContainer
 from matplotlib.figure import Figure
 
-from .core.figures import save_figure
+from .core.figures import FigureWorkers
 from .errors import ParameterError
 from .study import INDEXES, StudyResult
 
@@ -386,7 +386,9 @@ def plot_eigenvalue_overview(
 
 def save_study_figures(result: StudyResult, folder: str | os.PathLike, *,
                        overview: bool = True, dpi: int = 120,
-                       progress: Callable[[str], None] | None = None) -> dict[str, Path]:
+                       progress: Callable[[str], None] | None = None,
+                       parallel: bool | None = None,
+                       workers: FigureWorkers | None = None) -> dict[str, Path]:
     """Write the study's figures as PNG into ``folder``, atomically, and close them.
 
     Files, each titled with the study's name: ``<name>_correlation.png``
@@ -400,6 +402,12 @@ def save_study_figures(result: StudyResult, folder: str | os.PathLike, *,
     progress : callable, optional
         Called with the file name before each figure is drawn (the command prints
         it, so a user sees what the seconds are spent on).
+    parallel : bool, optional
+        Draw in forked worker processes (:class:`~bikemodel.core.figures.FigureWorkers`;
+        default where that is safe); the files are the same either way.
+    workers : FigureWorkers, optional
+        Hand the figures to these workers instead and return at once: the caller waits
+        (``workers.wait()``) before using the files.
 
     Returns
     -------
@@ -412,32 +420,43 @@ def save_study_figures(result: StudyResult, folder: str | os.PathLike, *,
     name = result.definition.name
     labels = [f.label for f in result.definition.factors]
     label_map = {f.name: f.label for f in result.definition.factors}
-    out: dict[str, Path] = {}
+    corr, eff = correlation_table(result), effects_table(result)
 
-    def start(kind: str) -> None:
-        if progress is not None:
-            progress(f"{name}_{kind}.png")
+    def correlation() -> Figure:
+        fig, ax = plt.subplots(figsize=(9, 4.5), layout="constrained")
+        plot_correlations(corr, labels=labels, ax=ax,
+                          title=f"{name}: correlation of the stability indexes with the factors")
+        return fig
 
-    def save(fig: Figure, kind: str) -> None:
-        out[f"figure_{kind}"] = save_figure(fig, folder / f"{name}_{kind}.png", dpi=dpi)
-
-    start("correlation")
-    fig, ax = plt.subplots(figsize=(9, 4.5), layout="constrained")
-    plot_correlations(correlation_table(result), labels=labels, ax=ax,
-                      title=f"{name}: correlation of the stability indexes with the factors")
-    save(fig, "correlation")
-    eff = effects_table(result)
-    for idx, kind in (("stable_range", "effects_range"), ("stable_area", "effects_area")):
-        start(kind)
+    def effects(idx: str) -> Figure:
         fig, ax = plt.subplots(figsize=(7, 6), layout="constrained")
         plot_effects(eff, idx, labels=label_map, ax=ax,
                      title=f"{name}: effects on the {INDEX_LABELS[idx]} (share of variance)")
-        save(fig, kind)
-    start("speeds")
-    fig, _ = plot_speeds_by_factor(result)
-    save(fig, "speeds")
+        return fig
+
+    makers: dict[str, Callable[[], Figure]] = {
+        "correlation": correlation,
+        "effects_range": lambda: effects("stable_range"),
+        "effects_area": lambda: effects("stable_area"),
+        "speeds": lambda: plot_speeds_by_factor(result)[0],
+    }
     if overview:
-        start("eigenvalues")
-        fig, _ = plot_eigenvalue_overview(result)
-        save(fig, "eigenvalues")
+        makers["eigenvalues"] = lambda: plot_eigenvalue_overview(result)[0]
+    out: dict[str, Path] = {}
+    # drawn by forked workers where that is safe (bikemodel.core.figures.FigureWorkers),
+    # else one after the other: the same files either way
+    own = workers is None
+    pool = FigureWorkers(parallel=parallel) if own else workers
+    try:
+        for kind, make in makers.items():
+            if progress is not None:
+                progress(f"{name}_{kind}.png")
+            out[f"figure_{kind}"] = folder / f"{name}_{kind}.png"
+            pool.submit(make, out[f"figure_{kind}"], dpi=dpi)
+        if own:
+            pool.wait()
+    except BaseException:
+        if own:
+            pool.cancel()
+        raise
     return out

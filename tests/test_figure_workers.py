@@ -63,13 +63,14 @@ def test_user_and_system_errors_come_back_as_themselves(tmp_path):
     for make, target, kind, text in (
             (user_error, tmp_path / "u.png", InputFileError, "^x.toml: planted$"),
             (system_error, tmp_path / "s.png", FileNotFoundError, "planted: 'y.csv'"),
-            # the atomic writer's own refusal, raised in the worker
+            # the atomic writer's own refusal, raised before forking
             (lambda: _line_figure(3), tmp_path / "not-a-folder" / "f.png", OutputPathError,
              r"not-a-folder/f\.png: cannot be written")):
         workers = FigureWorkers(parallel=True)
-        workers.submit(make, target, dpi=50)
-        with pytest.raises(kind, match=text):
+        with pytest.raises(kind, match=text):  # at once (the writer's own check) or on wait
+            workers.submit(make, target, dpi=50)
             workers.wait()
+        assert not [p for p in tmp_path.rglob("*") if p.is_file() and ".tmp" in p.name]
 
 
 def test_cancel_kills_the_workers_before_they_write(tmp_path):
@@ -128,3 +129,20 @@ def test_both_modes_report_a_bug_alike(tmp_path, parallel):
     with pytest.raises(FigureError, match=expected), FigureWorkers(parallel=parallel) as workers:
         workers.submit(broken, tmp_path / "b.png", dpi=50)
     assert not any(tmp_path.iterdir())
+
+
+def test_workers_publish_through_the_commands_pending_writes(tmp_path):
+    # within command_io an output appears only when the command succeeds; the figures of
+    # the workers are published by the parent, so they take part in that
+    from bikemodel.core.fileio import command_io
+
+    with command_io(), FigureWorkers(parallel=True) as workers:
+        workers.submit(lambda: _line_figure(4), tmp_path / "a.png", dpi=50)
+        workers.wait()
+        assert not (tmp_path / "a.png").exists()  # pending until the command ends
+    assert (tmp_path / "a.png").is_file()
+    with pytest.raises(KeyError), command_io(), FigureWorkers(parallel=True) as workers:
+        workers.submit(lambda: _line_figure(5), tmp_path / "b.png", dpi=50)
+        workers.wait()
+        raise KeyError("the command failed after drawing")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.png"]

@@ -458,3 +458,16 @@ def test_cli_errors_exit_2_with_one_line(argv, match, capsys):
 def test_cli_rejects_campaign_and_study_together(capsys):
     assert main(["study", "--campaign", "rigid", "--study", "x.toml"]) == 2
     assert "not allowed with" in capsys.readouterr().err
+
+
+def test_study_figures_drawn_by_workers_equal_those_drawn_in_turn(campaigns, tmp_path):
+    from bikemodel.study_plots import save_study_figures
+
+    res = campaigns["wheel"]
+    par = save_study_figures(res, tmp_path / "par", parallel=True)
+    seq = save_study_figures(res, tmp_path / "seq", parallel=False)
+    assert list(par) == list(seq) and len(par) == 5
+    for kind in par:
+        assert par[kind].read_bytes() == seq[kind].read_bytes(), kind
+    assert sorted(p.name for p in (tmp_path / "par").iterdir()) == sorted(
+        p.name for p in seq.values())

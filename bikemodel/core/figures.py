@@ -18,7 +18,7 @@ import threading
 import traceback
 from collections.abc import Callable
 from pathlib import Path
-from typing import TYPE_CHECKING, Self
+from typing import TYPE_CHECKING, Any, Self
 
 from .fileio import atomic_path
 
@@ -130,7 +130,7 @@ class FigureWorkers:
         self.parallel = bool(parallel)
         self.max_workers = max_workers or _cpus()
         self.nice = int(nice)
-        self._running: dict[int, tuple[int, Path]] = {}
+        self._running: dict[int, tuple[int, Path, Any]] = {}
         self._failed: list[BaseException | str] = []
 
     def __enter__(self) -> Self:
@@ -157,6 +157,12 @@ class FigureWorkers:
             return
         while len(self._running) >= self.max_workers:
             self._reap(block=True)
+        # The parent owns the file: it opens the atomic write (temporary name, folders)
+        # and publishes or removes it when the worker ends, so that a command that
+        # publishes its outputs only on success (command_io) sees every figure.
+        publish = atomic_path(target)
+        tmp = publish.__enter__()
+        fmt = target.suffix.lstrip(".").lower() or "png"
         read_end, write_end = os.pipe()
         parent = os.getpid()
         # Objects alive now go to the collector's permanent generation while forking: a
@@ -175,7 +181,7 @@ class FigureWorkers:
                 # what the command waits for; the figures fill the idle cores
                 with contextlib.suppress(OSError, AttributeError):
                     os.nice(self.nice)
-                save_figure(make(), target, dpi=dpi, **savefig_kw)
+                make().savefig(tmp, dpi=dpi, format=fmt, **savefig_kw)
                 code = 0
             except BaseException as exc:  # noqa: BLE001 - reported to the parent, which raises
                 with contextlib.suppress(Exception):
@@ -183,19 +189,25 @@ class FigureWorkers:
             finally:
                 os._exit(code)
         os.close(write_end)
-        self._running[pid] = (read_end, target)
+        self._running[pid] = (read_end, target, publish)
 
     def _reap(self, *, block: bool) -> None:
         for pid in list(self._running):
             done, status = os.waitpid(pid, 0 if block else os.WNOHANG)
             if done == 0:
                 continue
-            read_end, target = self._running.pop(pid)
+            read_end, target, publish = self._running.pop(pid)
             with os.fdopen(read_end, "rb") as fh:
                 report = fh.read()
             code = os.waitstatus_to_exitcode(status)
-            if code != 0:
+            if code == 0:
+                try:
+                    publish.__exit__(None, None, None)
+                except BaseException as exc:  # noqa: BLE001 - e.g. the rename failed
+                    self._failed.append(exc)
+            else:
                 self._failed.append(_failure(target, report, code))
+                _discard(publish)
             if block:
                 return
 
@@ -215,9 +227,16 @@ class FigureWorkers:
         for pid in list(self._running):
             with contextlib.suppress(ProcessLookupError):
                 os.kill(pid, signal.SIGKILL)
-        for pid, (read_end, _) in list(self._running.items()):
+        for pid, (read_end, _, publish) in list(self._running.items()):
             with contextlib.suppress(ChildProcessError):
                 os.waitpid(pid, 0)
             os.close(read_end)
+            _discard(publish)
         self._running.clear()
         self._failed.clear()
+
+
+def _discard(publish) -> None:
+    """Leave an atomic write without publishing it (its temporary file is removed)."""
+    with contextlib.suppress(BaseException):
+        publish.__exit__(FigureError, FigureError("not drawn"), None)
