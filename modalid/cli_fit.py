@@ -77,14 +77,24 @@ def write_plots(frf: FRFData, fit: ModalFit, folder: Path) -> list[Path]:
     import matplotlib
 
     matplotlib.use("Agg")
-    from bikemodel.core.figures import save_figure
+    import matplotlib.pyplot as plt
+
+    from bikemodel.core.figures import FigureWorkers
 
     from .plots import write_fit_figures
 
     folder.mkdir(parents=True, exist_ok=True)
-    written = []
-    write_fit_figures(frf, fit, folder, save=lambda fig, name: written.append(
-        save_figure(fig, folder / name, dpi=110, bbox_inches="tight")))
+    written: list[Path] = []
+
+    def save(fig, name: str) -> None:
+        # a worker inherits the figure and draws it (the costly part) while the next
+        # one is built here
+        workers.submit(lambda: fig, folder / name, dpi=110, bbox_inches="tight")
+        plt.close(fig)
+        written.append(folder / name)
+
+    with FigureWorkers(max_workers=4) as workers:
+        write_fit_figures(frf, fit, folder, save=save)
     return written
 
 
