@@ -27,7 +27,7 @@ import numpy as np
 from bikemodel.core.fileio import atomic_write
 
 from .cli_frf import add_processing_arguments, read_frf_input
-from .errors import DataError
+from .errors import DataError, FitError
 from .fit import METHODS, ModalFit, fit_modes
 from .frf import FRFData
 
@@ -195,6 +195,10 @@ def _run(args: argparse.Namespace) -> int:
         try:
             fit = fit_modes(frf, method=args.method, band=args.band, peaks=args.peaks,
                             min_prominence_db=args.min_prominence, **lscf)
+        except FitError as exc:
+            text = str(exc)  # name the file, as every other refusal does
+            raise FitError(text if text.startswith(str(args.input)) else
+                           f"{args.input}: {text}") from None
         except ValueError as exc:
             raise DataError(f"{args.input}: {exc}") from None
     for w in caught:

@@ -292,3 +292,12 @@ def test_raw_parser_agrees_with_itself_on_the_ascii_dam_values():
     first = [float(t) for t in re.findall(r"-?\d\.\d+E[+-]\d+", text[13])]
     y = _frfs(_raw(DATA / "readuff_dam_frf.unv"))[0]["y"]
     np.testing.assert_array_equal(first, np.column_stack([y.real, y.imag]).ravel()[:6])
+
+
+def test_a_fit_that_cannot_be_done_names_the_file(capsys):
+    # the inch/lbf sample has 10 lines: too few for any fit; the refusal names the file
+    path = DATA / "uffjl_inch_lbf_frf_complex55.unv"
+    for method in ("lscf", "circle"):
+        assert main(["fit", str(path), "--method", method]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and err[0].startswith(f"modalid: error: {path}: "), err
