@@ -146,3 +146,13 @@ def test_workers_publish_through_the_commands_pending_writes(tmp_path):
         workers.wait()
         raise KeyError("the command failed after drawing")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a.png"]
+
+
+def test_a_fork_that_fails_draws_the_figure_here(tmp_path, monkeypatch):
+    def no_fork():
+        raise BlockingIOError(11, "Resource temporarily unavailable")
+
+    monkeypatch.setattr(os, "fork", no_fork)
+    with FigureWorkers(parallel=True) as workers:
+        workers.submit(lambda: _line_figure(3), tmp_path / "here.png", dpi=50)
+    assert [p.name for p in tmp_path.iterdir()] == ["here.png"]

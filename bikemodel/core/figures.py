@@ -169,7 +169,15 @@ class FigureWorkers:
         # worker's collections then never walk (and so never copy, page by page) the
         # whole inherited heap, which doubled the cost of a figure.
         gc.freeze()
-        pid = os.fork()
+        try:
+            pid = os.fork()
+        except OSError:  # no process to be had (limits, memory): draw it here instead
+            gc.unfreeze()
+            os.close(read_end)
+            os.close(write_end)
+            _discard(publish)
+            save_figure(make(), target, dpi=dpi, **savefig_kw)
+            return
         if pid != 0:
             gc.unfreeze()
         if pid == 0:  # the worker
