@@ -32,7 +32,7 @@ from .parameters import (
     load_compliance,
     load_parameters,
 )
-from .stability import StabilityResult, stability_indexes
+from .stability import MAX_SPEED, StabilityResult, stability_indexes
 
 __all__ = ["parse_speeds", "register"]
 
@@ -50,6 +50,9 @@ def parse_speeds(text: str) -> tuple[float, float, float]:
         raise UsageError(f"--speeds {text!r}: values must be finite")
     if start < 0 or stop <= start:
         raise UsageError(f"--speeds {text!r}: need 0 <= START < STOP")
+    if stop > MAX_SPEED:
+        raise UsageError(f"--speeds {text!r}: STOP beyond any bicycle (at most "
+                         f"{MAX_SPEED:g} m/s)")
     if step <= 0 or step > stop - start:
         raise UsageError(f"--speeds {text!r}: STEP must be positive and at most STOP - START")
     if (stop - start) / step > 1e6:

@@ -587,11 +587,7 @@ def stability_arrays(mats: ModelMatrices, *, v_min: float = 0.0, v_max: float = 
         (:func:`~bikemodel.charpoly.boundary_crossings`), named by its entry in
         ``design_ids`` (default: its position in ``mats``).
     """
-    for name, val in (("v_min", v_min), ("v_max", v_max)):
-        if not math.isfinite(val):
-            raise ValueError(f"{name} must be finite, not {val!r}")
-    if v_min < 0 or v_max <= v_min:  # no speed grid to build (_check_range's)
-        raise ValueError(f"speed range must satisfy 0 <= v_min < v_max, not [{v_min}, {v_max}]")
+    _check_speeds(v_min, v_max)  # no speed grid to build (_check_range's)
     if mats.M.ndim != 3:
         raise ValueError("stacked model matrices need a leading design axis")
     n_d = mats.M.shape[0]
@@ -610,12 +606,27 @@ def stability_arrays(mats: ModelMatrices, *, v_min: float = 0.0, v_max: float = 
     return res
 
 
-def _check_range(v_min: float, v_max: float, dv: float) -> np.ndarray:
-    for name, val in (("v_min", v_min), ("v_max", v_max), ("dv", dv)):
+#: Fastest forward speed analysed [m/s]: far beyond any ridden bicycle (the record is
+#: under 90 m/s), low enough that the speed polynomials (degree up to 30 in v) stay
+#: far from overflow and a speed range means something.
+MAX_SPEED = 1000.0
+
+
+def _check_speeds(v_min: float, v_max: float) -> None:
+    for name, val in (("v_min", v_min), ("v_max", v_max)):
         if not math.isfinite(val):
             raise ValueError(f"{name} must be finite, not {val!r}")
     if v_min < 0 or v_max <= v_min:
         raise ValueError(f"speed range must satisfy 0 <= v_min < v_max, not [{v_min}, {v_max}]")
+    if v_max > MAX_SPEED:
+        raise ValueError(f"v_max = {v_max:g} m/s is beyond any bicycle (at most "
+                         f"{MAX_SPEED:g} m/s)")
+
+
+def _check_range(v_min: float, v_max: float, dv: float) -> np.ndarray:
+    _check_speeds(v_min, v_max)
+    if not math.isfinite(dv):
+        raise ValueError(f"dv must be finite, not {dv!r}")
     if dv <= 0:
         raise ValueError(f"dv must be positive, not {dv!r}")
     n = max(math.ceil((v_max - v_min) / dv - 1e-9), 1) + 1

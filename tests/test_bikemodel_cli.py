@@ -84,6 +84,8 @@ def test_params_file(capsys, tmp_path):
         (["stability", "--speeds", "5:1:0.1"], "need 0 <= START < STOP"),
         (["stability", "--speeds", "0:10:-1"], "STEP must be positive"),
         (["stability", "--speeds", "a:b:c"], "must be numbers"),
+        (["stability", "--speeds", "0:5000:1"], "STOP beyond any bicycle (at most 1000 m/s)"),
+        (["damping", "--speeds", "0:5000:1"], "STOP beyond any bicycle"),
         (["stability", "--k-beta", "-5", "--h-w", "0"], "'k_beta' must be positive"),
         (["stability", "--k-beta", "4018"], "--k-beta and --h-w are both needed"),
         (["stability", "--compliance", "wheel", "--k-beta", "1"], "give only one of"),

@@ -142,3 +142,24 @@ def test_bad_options(bench, kwargs, match):
 def test_mismatched_compliance_list(bench):
     with pytest.raises(ValueError, match="one per design"):
         analyse_designs([bench, bench], [None])
+
+
+def test_speeds_beyond_any_bicycle_are_refused_everywhere():
+    # a v_max of 1e12 m/s used to run and give meaningless speeds on the algebraic path
+    from dataclasses import replace
+
+    from bikemodel.errors import ParameterError
+    from bikemodel.sensitivity import SobolStudy
+    from bikemodel.stability import MAX_SPEED, analyse_designs
+    from bikemodel.study import rigid_campaign
+
+    bike = BicycleParameters.benchmark()
+    for method in ("algebraic", "grid"):
+        with pytest.raises(ValueError, match=r"v_max = 1e\+12 m/s is beyond any bicycle"):
+            analyse_designs([bike], v_max=1e12, method=method)
+    assert analyse_designs([bike], v_max=MAX_SPEED, dv=1.0)[0].capsize_speed == pytest.approx(
+        6.024262015388, abs=1e-9)
+    with pytest.raises(ParameterError, match="v_max = 1e\\+12 m/s is beyond any bicycle"):
+        SobolStudy(n_base=8, v_max=1e12)
+    with pytest.raises(ParameterError, match="v_extend = 5000 m/s is beyond any bicycle"):
+        replace(rigid_campaign(), v_extend=5000.0)
