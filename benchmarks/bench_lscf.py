@@ -41,17 +41,19 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "tests"))        # the physics-written FRFs of the tests
 
-from modalfit_systems import frfdata_from, h1_with_noise, modal_receptance
+from modalfit_systems import (
+    frfdata_from,
+    h1_with_noise,
+    modal_receptance,
+    pyuff_measured,
+    resolution_case,
+    string_shapes,
+)
 
 from modalid.fit import fit_modes
 from modalid.frf import FRFData
 from modalid.lscf import lscf_poles
 from modalid.windows import correct_exponential_window
-
-
-def sine_shapes(n_out: int, n_modes: int, seed: int) -> np.ndarray:
-    x = np.sort(np.random.default_rng(seed).uniform(0.05, 0.95, n_out))
-    return np.sin(np.pi * np.outer(x, np.arange(1, n_modes + 1)))
 
 
 def ours(frf: FRFData, band, orders):
@@ -130,7 +132,7 @@ def analytic_cases(results):
         rng = np.random.default_rng(int(1000 * sep))
         fn = np.array([40.0, 40.0 * (1 + sep), 70.0])
         z = np.array([0.01, 0.01, 0.02])
-        phi = sine_shapes(10, 3, 3)
+        phi = string_shapes(10, 3, 3)
         f = np.arange(0, 100, 0.08)
         H = h1_with_noise(modal_receptance(f, fn, z, phi, phi[[0, 7]]), rng, n_avg=8)
         row(f"close pair {100 * sep:g} % apart, zeta 1 %", fn, z, frfdata_from(H, f),
@@ -139,15 +141,7 @@ def analytic_cases(results):
         for lines in (10.0, 2.0, 1.0, 0.5):
             if zeta == 0.05 and lines < 2:
                 continue
-            rng = np.random.default_rng(int(1e5 * zeta + 10 * lines))
-            fn = np.array([50.0, 51.5, 54.0])
-            z = np.full(3, zeta)
-            df = 2 * zeta * fn[0] / lines
-            span = max(40 * zeta * fn[0], 30 * df)
-            f = np.arange(fn[0] - span, fn[-1] + span, df)
-            f = f[f > 0]
-            phi = sine_shapes(8, 3, 4)
-            H = h1_with_noise(modal_receptance(f, fn, z, phi, phi[[1, 5]]), rng, n_avg=6)
+            fn, z, _, f, H = resolution_case(zeta, lines)  # the test's cases
             p = min(40, f.size // 2 - 1)
             row(f"zeta {100 * zeta:g} %, {lines:g} lines/band", fn, z, frfdata_from(H, f),
                 (float(f[0]), float(f[-1])), p, results)
@@ -157,7 +151,7 @@ def band_edge_case():
     """Frequency shift between bands [0, f_max] and [f_1, f_max] on the same FRFs."""
     rng = np.random.default_rng(11)
     fn, z = np.array([31.0, 32.0, 47.0]), np.array([0.01, 0.008, 0.02])
-    phi = sine_shapes(8, 3, 2)
+    phi = string_shapes(8, 3, 2)
     f = np.arange(0, 80, 0.04)
     frf = frfdata_from(h1_with_noise(modal_receptance(f, fn, z, phi, phi[[1, 6]]), rng), f)
     out = []
@@ -184,14 +178,7 @@ def bundled_cases(results):
 
 
 def measured_case():
-    data = ROOT / "tests" / "data" / "pyuff_measured"
-    H = np.array([np.genfromtxt(data / f"meas_point_{i}.txt", dtype=complex)
-                  for i in (1, 2, 3)])[None]
-    f = np.arange(H.shape[-1], dtype=float)
-    frf = FRFData(frequency_hz=f, H=H, coherence=None, form="accelerance",
-                  output_labels=("1:+z",), input_labels=("1+z", "2+z", "3+z"),
-                  output_points=("1",), output_coordinates=np.zeros((1, 3)),
-                  output_directions=np.array([[0.0, 0.0, 1.0]]))
+    frf = pyuff_measured()
     fa, za, ta, flags = ours(frf, (10.0, 1000.0), range(2, 41))
     fb, zb, _, _ = ours(frf, (100.0, 1000.0), range(2, 41))
     _own, oracle, ts = sdypy(frf, (10.0, 1000.0), 40, fa)
@@ -204,7 +191,7 @@ def speed():
     rng = np.random.default_rng(0)
     fn = np.linspace(80, 900, 12)
     z = rng.uniform(0.005, 0.03, fn.size)
-    phi = sine_shapes(30, fn.size, 9)
+    phi = string_shapes(30, fn.size, 9)
     f = np.linspace(0.25, 1000, 4000)
     H = modal_receptance(f, fn, z, phi, phi[[3, 17]]) * -(2 * np.pi * f) ** 2
     H = H + 1e-3 * np.abs(H).mean() * (rng.standard_normal(H.shape)

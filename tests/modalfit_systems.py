@@ -14,6 +14,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -206,3 +207,44 @@ def frfdata_from(H: np.ndarray, frequency_hz: np.ndarray, *, form: str = "recept
                    output_points=tuple(f"P{j}" for j in range(n_o)),
                    output_coordinates=np.c_[np.arange(n_o), np.zeros(n_o), np.zeros(n_o)],
                    output_directions=np.tile([1.0, 0.0, 0.0], (n_o, 1)), name=name)
+
+
+def string_shapes(n_out: int, n_modes: int, seed: int) -> np.ndarray:
+    """Smooth, distinct real shapes (sine modes of a string, sampled unevenly)."""
+    x = np.sort(np.random.default_rng(seed).uniform(0.05, 0.95, n_out))
+    return np.sin(np.pi * np.outer(x, np.arange(1, n_modes + 1)))
+
+
+def resolution_case(zeta: float, lines: float):
+    """Three modes 3 % and 5 % apart, all of damping ``zeta``, on lines spaced so that
+    ``lines`` lines fall in the lowest mode's half-power band ``2 zeta f_1``; H1 with
+    40 dB noise on both channels, two references.
+
+    Returns ``(fn, zeta_r, phi, frequency_hz, H)``.
+    """
+    rng = np.random.default_rng(int(1e5 * zeta + 10 * lines))
+    fn = np.array([50.0, 51.5, 54.0])
+    z = np.full(3, zeta)
+    df = 2 * zeta * fn[0] / lines
+    span = max(40 * zeta * fn[0], 30 * df)
+    f = np.arange(fn[0] - span, fn[-1] + span, df)
+    f = f[f > 0]
+    phi = string_shapes(8, 3, 4)
+    H = h1_with_noise(modal_receptance(f, fn, z, phi, phi[[1, 5]]), rng, n_avg=6)
+    return fn, z, phi, f, H
+
+
+#: pyuff's measured accelerances (MIT licence, origin in tests/data/pyuff_measured/README.md)
+PYUFF_MEASURED = Path(__file__).resolve().parent / "data" / "pyuff_measured"
+
+
+def pyuff_measured(name: str = "") -> FRFData:
+    """pyuff's measured accelerances: one accelerometer, hammer at three points; the
+    axis of pyuff's showcase (1 line = 1 Hz)."""
+    H = np.array([np.genfromtxt(PYUFF_MEASURED / f"meas_point_{i}.txt", dtype=complex)
+                  for i in (1, 2, 3)])[None]
+    f = np.arange(H.shape[-1], dtype=float)
+    return FRFData(frequency_hz=f, H=H, coherence=None, form="accelerance",
+                   output_labels=("1:+z",), input_labels=("1+z", "2+z", "3+z"),
+                   output_points=("1",), output_coordinates=np.zeros((1, 3)),
+                   output_directions=np.array([[0.0, 0.0, 1.0]]), name=name)

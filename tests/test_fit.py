@@ -317,17 +317,9 @@ def test_peak_picking_warns_for_every_unresolved_mode_on_measured_frfs():
     # pyuff's measured accelerances (tests/data/pyuff_measured): six modes whose half-power
     # bands hold 0.05-0.25 lines. Every mode is warned about and none keeps an unflagged
     # half-power damping; the local fit's values agree with the global fit's
-    from test_lscf import DATA  # the same files
+    from modalfit_systems import pyuff_measured  # the same files as test_lscf
 
-    from modalid.frf import FRFData
-
-    H = np.array([np.genfromtxt(DATA / f"meas_point_{i}.txt", dtype=complex)
-                  for i in (1, 2, 3)])[None]
-    f = np.arange(H.shape[-1], dtype=float)
-    frf = FRFData(frequency_hz=f, H=H, coherence=None, form="accelerance",
-                  output_labels=("1:+z",), input_labels=("1+z", "2+z", "3+z"),
-                  output_points=("1",), output_coordinates=np.zeros((1, 3)),
-                  output_directions=np.array([[0.0, 0.0, 1.0]]))
+    frf = pyuff_measured()
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         fit = fit_modes(frf, method="peak", band=(10, 1000))

@@ -24,7 +24,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from modalfit_systems import frfdata_from, h1_with_noise, modal_receptance
+from modalfit_systems import (
+    frfdata_from,
+    h1_with_noise,
+    modal_receptance,
+    pyuff_measured,
+    resolution_case,
+    string_shapes,
+)
 from numpy.testing import assert_allclose
 
 from modalid.errors import FitError
@@ -35,14 +42,7 @@ from modalid.lsfd import frac, lsfd, mpd
 from modalid.shapes import mac
 from modalid.stabilization import StabilityThresholds, select_poles, stabilize
 
-DATA = Path(__file__).resolve().parent / "data" / "pyuff_measured"
 DATASETS = Path(__file__).resolve().parent.parent / "datasets"
-
-
-def shapes(n_out: int, n_modes: int, seed: int) -> np.ndarray:
-    """Smooth, distinct real shapes (sine modes of a string, sampled unevenly)."""
-    x = np.sort(np.random.default_rng(seed).uniform(0.05, 0.95, n_out))
-    return np.sin(np.pi * np.outer(x, np.arange(1, n_modes + 1)))
 
 
 def quiet_fit(frf, **kw):
@@ -61,7 +61,7 @@ def match(fit, fn):
 
 def test_lscf_is_exact_on_noise_free_modal_frfs():
     fn, zeta = np.array([20.0, 20.5, 55.0, 56.5, 120.0]), np.array([0.01, 0.005, 5e-4, 0.02, 0.05])
-    phi = shapes(12, 5, 1)
+    phi = string_shapes(12, 5, 1)
     f = np.arange(0, 200, 0.05)
     H = modal_receptance(f, fn, zeta, phi, phi[[2, 9]]) * -(2 * np.pi * f) ** 2
     t = lscf_poles(f, H, band=(0, 200), orders=[20])
@@ -76,7 +76,7 @@ def test_band_above_zero_gives_the_same_poles():
     # the z-mapping referred to 0 Hz, so nothing is biased by cutting the low lines away
     rng = np.random.default_rng(11)
     fn, zeta = np.array([31.0, 32.0, 47.0]), np.array([0.01, 0.008, 0.02])
-    phi = shapes(8, 3, 2)
+    phi = string_shapes(8, 3, 2)
     f = np.arange(0, 80, 0.04)
     H = h1_with_noise(modal_receptance(f, fn, zeta, phi, phi[[1, 6]]), rng)
     frf = frfdata_from(H, f)
@@ -98,7 +98,7 @@ def test_close_modes_with_noise_on_both_channels(separation):
     rng = np.random.default_rng(int(1000 * separation))
     fn = np.array([40.0, 40.0 * (1 + separation), 70.0])
     zeta = np.array([0.01, 0.01, 0.02])
-    phi = shapes(10, 3, 3)
+    phi = string_shapes(10, 3, 3)
     f = np.arange(0, 100, 0.08)            # 10 lines in the narrowest half-power band
     H = h1_with_noise(modal_receptance(f, fn, zeta, phi, phi[[0, 7]]), rng, n_avg=8)
     fit = quiet_fit(frfdata_from(H, f), band=(20, 95))
@@ -125,15 +125,7 @@ def test_close_modes_with_noise_on_both_channels(separation):
 def test_damping_and_resolution_sweep(zeta, lines):
     # three modes 3 % and 5 % apart, all of damping zeta; the line spacing puts `lines`
     # lines inside the lowest mode's half-power band 2 zeta f_1
-    rng = np.random.default_rng(int(1e5 * zeta + 10 * lines))
-    fn = np.array([50.0, 51.5, 54.0])
-    z = np.full(3, zeta)
-    df = 2 * zeta * fn[0] / lines
-    span = max(40 * zeta * fn[0], 30 * df)
-    f = np.arange(fn[0] - span, fn[-1] + span, df)
-    f = f[f > 0]
-    phi = shapes(8, 3, 4)
-    H = h1_with_noise(modal_receptance(f, fn, z, phi, phi[[1, 5]]), rng, n_avg=6)
+    fn, z, phi, f, H = resolution_case(zeta, lines)
     fit = quiet_fit(frfdata_from(H, f))
     idx = match(fit, fn)
     assert fit.n_modes == 3
@@ -154,7 +146,7 @@ def test_selection_never_merges_close_modes_even_with_loose_thresholds():
     # them apart (one pole per order per chain)
     rng = np.random.default_rng(5)
     fn, zeta = np.array([60.0, 61.2]), np.array([0.004, 0.004])
-    phi = shapes(6, 2, 5)
+    phi = string_shapes(6, 2, 5)
     f = np.arange(40, 80, 0.05)
     H = h1_with_noise(modal_receptance(f, fn, zeta, phi, phi[[0, 4]]), rng)
     t = lscf_poles(f, H, band=(40, 80), orders=range(2, 31))
@@ -167,7 +159,7 @@ def test_selection_never_merges_close_modes_even_with_loose_thresholds():
 def test_user_choice_by_peaks_and_by_order():
     rng = np.random.default_rng(6)
     fn, zeta = np.array([25.0, 26.0, 40.0]), np.array([0.01, 0.01, 0.01])
-    phi = shapes(6, 3, 6)
+    phi = string_shapes(6, 3, 6)
     f = np.arange(0.5, 60, 0.05)
     frf = frfdata_from(h1_with_noise(modal_receptance(f, fn, zeta, phi, phi[[0, 3]]), rng), f)
     by_peaks = quiet_fit(frf, peaks=(26.1, 39.5))
@@ -188,7 +180,7 @@ def test_user_choice_by_peaks_and_by_order():
 def test_lsfd_recovers_residues_and_residual_terms():
     # two modes in band, one far below and one far above: the residual terms take those
     fn, zeta = np.array([2.0, 30.0, 33.0, 400.0]), np.array([0.02, 0.01, 0.01, 0.02])
-    phi = shapes(5, 4, 7)
+    phi = string_shapes(5, 4, 7)
     f = np.arange(20, 45, 0.02)
     H = modal_receptance(f, fn, zeta, phi, phi[[2]])
     wn = 2 * np.pi * fn
@@ -209,7 +201,7 @@ def test_lsfd_recovers_residues_and_residual_terms():
 def test_json_holds_poles_per_order_marks_choice_and_quality():
     rng = np.random.default_rng(8)
     fn, zeta = np.array([25.0, 40.0]), np.array([0.01, 0.02])
-    phi = shapes(4, 2, 8)
+    phi = string_shapes(4, 2, 8)
     f = np.arange(0.5, 60, 0.05)
     frf = frfdata_from(h1_with_noise(modal_receptance(f, fn, zeta, phi, phi[[0]]), rng), f)
     doc = quiet_fit(frf, orders=range(2, 21)).to_json_dict()
@@ -258,13 +250,7 @@ def test_simulated_multi_reference_hammer_test(bundled_fork_wheel):
 @pytest.fixture(scope="module")
 def measured() -> FRFData:
     """pyuff's measured accelerances: one accelerometer, hammer at three points."""
-    H = np.array([np.genfromtxt(DATA / f"meas_point_{i}.txt", dtype=complex)
-                  for i in (1, 2, 3)])[None]
-    f = np.arange(H.shape[-1], dtype=float)       # the showcase's axis: 1 line = 1 Hz
-    return FRFData(frequency_hz=f, H=H, coherence=None, form="accelerance",
-                   output_labels=("1:+z",), input_labels=("1+z", "2+z", "3+z"),
-                   output_points=("1",), output_coordinates=np.zeros((1, 3)),
-                   output_directions=np.array([[0.0, 0.0, 1.0]]), name="pyuff measured")
+    return pyuff_measured(name="pyuff measured")
 
 
 def test_real_measured_frfs(measured):
@@ -289,7 +275,7 @@ def test_incomplete_frf_matrix_is_fitted_from_its_best_reference():
     # each output measured from one of the two references only (NaN elsewhere)
     rng = np.random.default_rng(12)
     fn, zeta = np.array([25.0, 40.0]), np.array([0.01, 0.02])
-    phi = shapes(6, 2, 9)
+    phi = string_shapes(6, 2, 9)
     f = np.arange(0.5, 60, 0.05)
     H = h1_with_noise(modal_receptance(f, fn, zeta, phi, phi[[0, 3]]), rng)
     H[:4, 1] = np.nan
