@@ -623,6 +623,18 @@ def _finite_or_none(obj: Any) -> Any:
 
 
 
+def _modal_stiffness(q: list[Quantity], section: str, mode: ModeChoice, inertia: float,
+                     mode_name: str, suffix: str, equation: str) -> float:
+    """Eq. 3 or 7, ``k = (2 pi f)^2 I``, with the mode's frequency and the stiffness listed
+    (``f_fork_lateral``/``k_beta_f_modal`` or ``f_wheel_diametric``/``k_beta_w_modal``)."""
+    q.append(Quantity(section, f"f_{mode_name.replace(' ', '_')}", f"f ({mode_name})",
+                      mode.frequency_hz, "Hz", "", mode.origin))
+    k = st.stiffness_from_frequency(mode.frequency_hz, inertia)
+    q.append(Quantity(section, f"k_beta_{suffix}_modal", f"k_beta_{suffix} (modal)", k,
+                      "N m/rad", equation))
+    return k
+
+
 def _static_stiffness(q, fits, warnings, section, part, sub, test, convert, eq):
     """Fit a static test of ``part`` ("fork"/"wheel"), report it, return k_beta or None.
 
@@ -674,11 +686,8 @@ def compute(config: StiffnessConfig) -> StiffnessReport:
                                        tau41=c.tau41, tau_y41=c.tau_y41)
         q.append(Quantity(S, "I_star", "I*", I_star, "kg m^2", "eq. 1"))
     if c.lateral_mode is not None and have_inertia:
-        q.append(Quantity(S, "f_fork_lateral", "f (fork lateral)", c.lateral_mode.frequency_hz,
-                          "Hz", "", c.lateral_mode.origin))
-        k_f_modal = st.stiffness_from_frequency(c.lateral_mode.frequency_hz, I_star)
-        q.append(Quantity(S, "k_beta_f_modal", "k_beta_f (modal)", k_f_modal, "N m/rad",
-                          "eq. 3"))
+        k_f_modal = _modal_stiffness(q, S, c.lateral_mode, I_star, "fork lateral", "f",
+                                     "eq. 3")
     if c.fork_static is not None:
         k_f_static = _static_stiffness(
             q, fits, warnings, S, "fork", "f", c.fork_static,
@@ -702,11 +711,8 @@ def compute(config: StiffnessConfig) -> StiffnessReport:
                           "trifilar pendulum" if c.trifilar is not None else
                           f"given in {c.source}"))
     if c.diametric_mode is not None and c.I_xx is not None:
-        q.append(Quantity(S, "f_wheel_diametric", "f (wheel diametric)",
-                          c.diametric_mode.frequency_hz, "Hz", "", c.diametric_mode.origin))
-        k_w_modal = st.stiffness_from_frequency(c.diametric_mode.frequency_hz, c.I_xx)
-        q.append(Quantity(S, "k_beta_w_modal", "k_beta_w (modal)", k_w_modal, "N m/rad",
-                          "eq. 7"))
+        k_w_modal = _modal_stiffness(q, S, c.diametric_mode, c.I_xx, "wheel diametric", "w",
+                                     "eq. 7")
     q.append(Quantity(S, "r_F", "r_F", c.r_F, "m"))
     if c.wheel_static is not None:
         k_w_static = _static_stiffness(
