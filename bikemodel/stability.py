@@ -338,15 +338,8 @@ def _analyse_batch(
     degenerate = np.abs(rng) < _MIN_RANGE
     rng = np.where(degenerate, 0.0, rng)
     area = np.where(degenerate, 0.0, area)
-    return [
-        StabilityResult(
-            weave_speed=float(v_w[i]), capsize_speed=float(v_c[i]), stable_range=float(rng[i]),
-            stable_area=float(area[i]), wobble_speeds=wobble[i],
-            wobble_unstable_in_range=bool(wob_unstable[i]), weave_formation_speed=float(v_f[i]),
-            v_min=v_min, v_max=v_max, compliant=batch.compliant,
-        )
-        for i in range(n_d)
-    ]
+    return _results(v_w, v_c, rng, area, wobble, wob_unstable, v_f, v_min, v_max,
+                    batch.compliant)
 
 
 def _areas(
@@ -549,15 +542,8 @@ def _analyse_batch_algebraic(batch: _Batch, mats: ModelMatrices, v_min: float, v
     starts = np.searchsorted(dwob, np.arange(n_d + 1))
     wobble = [tuple(float(x) for x in rwob[starts[i]:starts[i + 1]]) for i in range(n_d)]
     rng = v_c - v_w
-    return [
-        StabilityResult(
-            weave_speed=float(v_w[i]), capsize_speed=float(v_c[i]), stable_range=float(rng[i]),
-            stable_area=float(area[i]), wobble_speeds=wobble[i],
-            wobble_unstable_in_range=bool(wob_unstable[i]), weave_formation_speed=float(v_f[i]),
-            v_min=v_min, v_max=v_max, compliant=batch.compliant,
-        )
-        for i in range(n_d)
-    ]
+    return _results(v_w, v_c, rng, area, wobble, wob_unstable, v_f, v_min, v_max,
+                    batch.compliant)
 
 
 def stability_arrays(mats: ModelMatrices, *, v_min: float = 0.0, v_max: float = 10.0,
@@ -610,6 +596,20 @@ def stability_arrays(mats: ModelMatrices, *, v_min: float = 0.0, v_max: float = 
 #: under 90 m/s), low enough that the speed polynomials (degree up to 30 in v) stay
 #: far from overflow and a speed range means something.
 MAX_SPEED = 1000.0
+
+
+def _results(v_w, v_c, rng, area, wobble, wob_unstable, v_f, v_min: float, v_max: float,
+             compliant: bool) -> list[StabilityResult]:
+    """One :class:`StabilityResult` per design from the per-design arrays (both paths)."""
+    return [
+        StabilityResult(
+            weave_speed=float(v_w[i]), capsize_speed=float(v_c[i]), stable_range=float(rng[i]),
+            stable_area=float(area[i]), wobble_speeds=wobble[i],
+            wobble_unstable_in_range=bool(wob_unstable[i]), weave_formation_speed=float(v_f[i]),
+            v_min=v_min, v_max=v_max, compliant=compliant,
+        )
+        for i in range(len(v_w))
+    ]
 
 
 def _check_speeds(v_min: float, v_max: float) -> None:
