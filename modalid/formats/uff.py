@@ -78,7 +78,7 @@ from typing import Any, Literal, NamedTuple
 import numpy as np
 
 from bikemodel.core.fileio import atomic_path
-from bikemodel.core.units import STANDARD_GRAVITY, unit_quantity
+from bikemodel.core.units import unit_quantity
 
 from ..errors import DataError
 from ..frf import FRFData, h1
@@ -131,16 +131,9 @@ _TYPE_OF_FORM = {"receptance": _DISPLACEMENT, "mobility": _VELOCITY,
                  "accelerance": _ACCELERATION}
 _SI_LABEL = {"displacement": "m", "velocity": "m/s", "acceleration": "m/s^2", "force": "N"}
 
-_IN, _FT, _LBF = 0.0254, 0.3048, 4.4482216152605
-#: Units labels understood, by quantity: factor to SI.
-UNIT_LABELS: dict[str, dict[str, float]] = {
-    "acceleration": {"m/s^2": 1.0, "g": STANDARD_GRAVITY, "mm/s^2": 1e-3, "cm/s^2": 1e-2,
-                     "in/s^2": _IN, "ft/s^2": _FT, "m/s/s": 1.0},
-    "velocity": {"m/s": 1.0, "mm/s": 1e-3, "cm/s": 1e-2, "in/s": _IN, "ft/s": _FT},
-    "displacement": {"m": 1.0, "mm": 1e-3, "cm": 1e-2, "um": 1e-6, "µm": 1e-6, "in": _IN,
-                     "ft": _FT},
-    "force": {"N": 1.0, "kN": 1e3, "mN": 1e-3, "lbf": _LBF, "lb": _LBF},
-}
+#: A unit of each quantity, for messages (any spelling is read, see :func:`_unit_of`).
+_UNIT_EXAMPLES = {"acceleration": "m/s^2", "velocity": "m/s", "displacement": "m",
+                  "force": "N"}
 _ABSCISSA_UNITS = {"frequency": {"Hz": 1.0, "1/s": 1.0, "kHz": 1e3, "rad/s": 1 / (2 * math.pi)},
                    "time": {"s": 1.0, "ms": 1e-3, "sec": 1.0}}
 _NONE_LABELS = {"", "NONE", "none", "None"}
@@ -282,37 +275,22 @@ def _is_none(label: Any) -> bool:
     return _norm_label(label) in _NONE_LABELS
 
 
-def _strip_parens(s: str) -> str:
-    while s.startswith("(") and s.endswith(")"):
-        s = s[1:-1]
-    return s
-
-
 def _unit_of(label: str, quantities: Sequence[str]) -> tuple[str, float] | None:
-    s = _strip_parens(_norm_label(label))
-    for q in quantities:
-        if s in UNIT_LABELS[q]:
-            return q, UNIT_LABELS[q][s]
-    return unit_quantity(str(label), quantities)  # any other spelling, by its dimensions
+    """Quantity (of ``quantities``) and SI factor of a units label, any spelling
+    (:func:`bikemodel.core.units.unit_quantity`: ``m/s^2``, ``g``, ``in/s**2``, ...)."""
+    return unit_quantity(str(label), quantities)
 
 
 def _frf_label(label: str) -> tuple[str, float, float] | None:
-    """``"(m/s^2)/N"`` -> ("acceleration", 1.0, 1.0): quantity, numerator and force factors."""
-    s = _norm_label(label)
-    resp = ("acceleration", "velocity", "displacement")
-    m = re.fullmatch(r"\(1/(?P<den>[^()]+)\)\*\((?P<num>.+)\)", s) or \
-        re.fullmatch(r"\((?P<num>.+)\)\*\(1/(?P<den>[^()]+)\)", s) or \
-        re.fullmatch(r"\(?(?P<num>.+?)\)?/\(?(?P<den>[A-Za-z]+)\)?", s)
-    num = _unit_of(m.group("num"), resp) if m else None
-    den = _unit_of(m.group("den"), ("force",)) if m else None
-    if num is None or den is None:
-        # any other spelling (m/(s^2 N), m s^-2 N^-1, 1/kg, ...), by its dimensions
-        found = unit_quantity(str(label), tuple(_FORM_OF_QUANTITY.values()))
-        if found is None:
-            return None
-        form, factor = found
-        return _QUANTITY_OF_FORM[form], factor, 1.0
-    return num[0], num[1], den[1]
+    """``"(m/s^2)/N"`` -> ("acceleration", 1.0, 1.0): the response quantity and the
+    numerator and force factors to SI (here one factor for the whole ratio), for any
+    spelling of an accelerance, mobility or receptance (``g/lbf``, ``(1/N)*(m/s²)``,
+    ``m/(s^2 N)``, ``1/kg``, ...)."""
+    found = unit_quantity(str(label), tuple(_FORM_OF_QUANTITY.values()))
+    if found is None:
+        return None
+    form, factor = found
+    return _QUANTITY_OF_FORM[form], factor, 1.0
 
 
 @dataclass(frozen=True)
@@ -365,7 +343,7 @@ def _axis_quantity(d: dict, prefix: str, units: _Units, allowed: Sequence[str],
         if u is None:
             raise DataError(f"{where}: {what} units {str(label).strip()!r} are not supported "
                             f"(a {' or '.join(allowed)} unit such as "
-                            f"{', '.join(next(iter(UNIT_LABELS[a])) for a in allowed)})")
+                            f"{', '.join(_UNIT_EXAMPLES[a] for a in allowed)})")
         return u
     q = _QUANTITY_OF_TYPE.get(spec)
     if q is None or q not in allowed:
