@@ -278,8 +278,9 @@ def channel_factor(unit: str, kind: str, where: str, *, sensitivity: float | Non
     """
     u = unit.strip()
     physical = _PHYSICAL[kind]
-    if u in physical:
-        return physical[u]
+    found = unit_quantity(u, (kind,))  # any spelling (m/s^2, ft/s^2, m s^-2, G, ...)
+    if found is not None:
+        return found[1]
     if u in VOLTAGE_UNITS:
         if sensitivity is None:
             raise DataError(f"{where}: {kind} channel in {u} has no sensitivity: give the "
@@ -293,9 +294,6 @@ def channel_factor(unit: str, kind: str, where: str, *, sensitivity: float | Non
                             f"({', '.join(SENSITIVITY_UNITS[kind])})")
         s_si = sensitivity * parse_sensitivity_unit(sensitivity_unit, kind, where)
         return VOLTAGE_UNITS[u] / s_si
-    found = unit_quantity(u, (kind,))  # any other spelling (ft/s^2, m s^-2, G, ...)
-    if found is not None:
-        return found[1]
     raise DataError(f"{where}: unknown {kind} unit {unit!r}; accepted: "
                     f"{', '.join([*physical, *VOLTAGE_UNITS])} (volts with a sensitivity), "
                     "or any product of m, mm, in, ft, s, N, kN, lbf, g with exponents")

@@ -47,7 +47,6 @@ from bikemodel.core.fileio import atomic_path
 from bikemodel.core.units import (
     ACCELERATION_UNITS,
     FORCE_UNITS,
-    QUANTITY_DIMENSIONS,
     TIME_UNITS,
     unit_quantity,
 )
@@ -127,15 +126,15 @@ def _check_finite(x: np.ndarray, where: str) -> None:
 
 
 def _unit_factor(unit: str, table: dict[str, float], where: str, kind: str) -> float:
-    u = unit.strip()
-    if u not in table:
-        found = unit_quantity(u, (kind,)) if kind in QUANTITY_DIMENSIONS else None
-        if found is not None:  # any other spelling (ft/s^2, m s^-2, ...), by its dimensions
-            return found[1]
+    """SI factor of a ``kind`` unit of any spelling (read by its dimensions,
+    :func:`bikemodel.core.units.unit_quantity`); ``table``'s spellings name the usual ones
+    in the message."""
+    found = unit_quantity(unit.strip(), (kind,))
+    if found is None:
         raise DataError(
             f"{where}: unknown {kind} unit {unit!r}; accepted: {', '.join(table)}"
         )
-    return table[u]
+    return found[1]
 
 
 def _parse_direction(token: str, where: str) -> np.ndarray:
