@@ -497,11 +497,12 @@ def _nominal_figures(result: PipelineResult) -> dict[str, Callable[[], Any]]:
 
 
 def _figures_markdown(result: PipelineResult) -> dict[str, str]:
-    figures = {"fork_fit": "fork_fit.png", "wheel_fit": "wheel_fit.png",
-               "eigenvalues": "eigenvalues.png", "mode_shapes": "mode_shapes.png"}
+    """The report's figure keys and files: those of :func:`_nominal_figures`, and the
+    uncertainty figure when there are intervals."""
+    names = list(_nominal_figures(result))
     if result.uncertainty is not None:
-        figures["uncertainty"] = "uncertainty.png"
-    return figures
+        names.append("uncertainty.png")
+    return {name.removesuffix(".png"): name for name in names}
 
 
 def write_outputs(result: PipelineResult, folder: str | os.PathLike, *,
@@ -521,8 +522,7 @@ def write_outputs(result: PipelineResult, folder: str | os.PathLike, *,
 
     out = Path(folder)
     named = Path(final) if final is not None else out
-    own = workers is None
-    workers = FigureWorkers(parallel=False) if own else workers
+    workers = workers if workers is not None else FigureWorkers(parallel=False)
     if result.uncertainty is not None:
         from .uncertainty_plots import uncertainty_figure
 
@@ -746,8 +746,7 @@ class OutputFolder:
                 write_outputs(result, self.build, final=self.out, workers=self.workers,
                               nominal_figures_done=self._nominal_started)
             _publish(self.build, self.out)
-        except OSError as exc:
-            self.abort()
+        except OSError as exc:  # the with-block's exit aborts the build
             raise InputFileError(f"--out {self.out}: cannot be written ({exc})") from None
 
     def abort(self) -> None:

@@ -76,12 +76,17 @@ def _cpus() -> int:
         return max(1, os.cpu_count() or 1)
 
 
-def _report(exc: BaseException) -> bytes:
-    """What a failed worker tells its parent: the exception itself if it is a user's or
-    the system's (re-raised as is), else the traceback text."""
+def _passes_through(exc: BaseException) -> bool:
+    """A user's or the system's error, re-raised as itself; anything else is a bug."""
     from .errors import Fork2bikeError
 
-    if isinstance(exc, (OSError, Fork2bikeError)):
+    return isinstance(exc, (OSError, Fork2bikeError))
+
+
+def _report(exc: BaseException) -> bytes:
+    """What a failed worker tells its parent: the exception itself if it passes through
+    (:func:`_passes_through`), else the traceback text."""
+    if _passes_through(exc):
         with contextlib.suppress(Exception):
             return b"P" + pickle.dumps(exc)
     return b"T" + traceback.format_exc()[-8000:].encode()
@@ -150,10 +155,10 @@ class FigureWorkers:
             try:
                 save_figure(make(), target, dpi=dpi, **savefig_kw)
             except BaseException as exc:  # reported as a worker's failure would be
-                failure = _failure(target, _report(exc), 1)
-                if isinstance(failure, BaseException):
+                if _passes_through(exc):
                     raise
-                raise FigureError(f"1 figure(s) failed; the first, {failure}") from exc
+                raise FigureError(f"1 figure(s) failed; the first, {target.name}: "
+                                  f"{traceback.format_exc().strip()}") from exc
             return
         while len(self._running) >= self.max_workers:
             self._reap(block=True)
