@@ -3,6 +3,8 @@
 Each table maps a unit name accepted in an input file to its factor to the SI unit.
 """
 
+import functools
+
 __all__ = [
     "ACCELERATION_UNITS",
     "BENCHMARK_GRAVITY",
@@ -204,6 +206,11 @@ def unit_quantity(text: str, quantities=tuple(QUANTITY_DIMENSIONS)) -> tuple[str
     >>> unit_quantity("m/(s^2 N)")
     ('accelerance', 1.0)
     """
+    return _unit_quantity(str(text), tuple(quantities))
+
+
+@functools.lru_cache(maxsize=512)  # a test file names the same few units on every channel
+def _unit_quantity(text: str, quantities: tuple[str, ...]) -> tuple[str, float] | None:
     try:
         factor, dims = parse_unit(text)
     except ValueError:

@@ -264,11 +264,8 @@ def _read_records(path: Path, *, types: Sequence[int] | None = None,
 # --------------------------------------------------------------------------- units
 
 def _norm_label(label: Any) -> str:
-    s = str(label if label is not None else "").strip()
-    s = s.replace("²", "^2").replace("**", "^").replace(" ", "")
-    s = re.sub(r"s2$", "s^2", s)
-    s = re.sub(r"s2\)", "s^2)", s)
-    return s
+    """An abscissa label or ``NONE`` without blanks (units labels go to the parser)."""
+    return str(label if label is not None else "").strip().replace(" ", "")
 
 
 def _is_none(label: Any) -> bool:
