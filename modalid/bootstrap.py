@@ -63,10 +63,19 @@ from typing import Literal
 
 import numpy as np
 
-from .circlefit import _select
+from .circlefit import (
+    ANGLE_LAW_LOWER,
+    ANGLE_LAW_UPPER,
+    CIRCLE_LOWER,
+    _select,
+    algebraic_circle,
+    angle_law_residuals,
+    circle_residuals,
+)
 from .errors import FitError, HitQualityError
 from .fit import ModalFit, fit_modes
 from .frf import ESTIMATORS, FRFData, convert_form
+from .lsq import levenberg_marquardt
 from .peakpick import half_power
 from .quality import QualitySettings, check_hit
 from .records import HammerTest
@@ -258,58 +267,14 @@ def resampled_frfs(spectra: HitSpectra, weights: tuple[np.ndarray, ...] | None =
 # ---------------------------------------------------------------------------------------
 # The circle fit, vectorised over resamples
 # ---------------------------------------------------------------------------------------
-def _gauss_newton(resid_jac, p: np.ndarray, *, iterations: int = 50, tol: float = 1e-12,
-                  lower: np.ndarray | None = None, upper: np.ndarray | None = None
-                  ) -> np.ndarray:
-    """Levenberg-Marquardt iterations for a batch of small least-squares problems.
-
-    ``resid_jac(p)`` returns residuals ``(B, n)`` and Jacobian ``(B, n, q)`` for
-    parameters ``p`` of shape ``(B, q)``; each problem has its own damping and stops
-    when its step is below ``tol`` relative to the parameters (or cannot improve).
-    """
-    mu = np.full(p.shape[0], 1e-3)
-    r, J = resid_jac(p)
-    cost = np.sum(r**2, axis=1)
-    done = np.zeros(p.shape[0], dtype=bool)
-    eye = np.eye(p.shape[1])
-    for _ in range(iterations):
-        Jt = np.swapaxes(J, 1, 2)
-        JtJ = Jt @ J
-        g = (Jt @ r[..., None])[..., 0]
-        diag = np.diagonal(JtJ, axis1=1, axis2=2)
-        A = JtJ + (mu[:, None] * np.maximum(diag, 1e-300))[:, :, None] * eye
-        try:
-            step = -np.linalg.solve(A, g[..., None])[..., 0]
-        except np.linalg.LinAlgError:
-            break
-        trial = p + np.where(done[:, None], 0.0, step)
-        if lower is not None:
-            trial = np.maximum(trial, lower)
-        if upper is not None:
-            trial = np.minimum(trial, upper)
-        r_t, J_t = resid_jac(trial)
-        cost_t = np.sum(r_t**2, axis=1)
-        better = ~done & np.isfinite(cost_t) & (cost_t <= cost)
-        small = np.all(np.abs(trial - p) <= tol * (np.abs(p) + tol), axis=1)
-        p = np.where(better[:, None], trial, p)
-        r = np.where(better[:, None], r_t, r)
-        J = np.where(better[:, None, None], J_t, J)
-        cost = np.where(better, cost_t, cost)
-        mu = np.where(better, mu * 0.1, mu * 10.0)
-        done |= (better & small) | (mu > 1e10)
-        if done.all():
-            break
-    return p
-
-
 def circle_fit_batch(frequency_hz: np.ndarray, Y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Natural frequency and damping of :func:`modalid.circlefit.circle_fit`, many at once.
 
     The same steps as :func:`~modalid.circlefit.circle_fit` on a fixed set of lines
     (algebraic then geometric circle, sweep-rate start, least squares on the angle law
     (eq. 1 of :mod:`modalid.circlefit`) with ``1e-7 <= zeta <= 0.5``, damping as the mean
-    of the pairwise estimates), for every row of ``Y`` at once. Levenberg-Marquardt
-    iterations replace :mod:`lmfit`, converged to a relative step of ``1e-13``.
+    of the pairwise estimates), for every row of ``Y`` at once: the two least-squares
+    problems of every row are iterated together (:func:`modalid.lsq.levenberg_marquardt`).
 
     Parameters
     ----------
@@ -334,21 +299,8 @@ def circle_fit_batch(frequency_hz: np.ndarray, Y: np.ndarray) -> tuple[np.ndarra
     ok &= scale[:, 0] > 0
     U = (Z - zm) / np.where(scale > 0, scale, 1.0)
     x, y = U.real, U.imag
-    # algebraic (Kasa) fit through the normal equations of [2x, 2y, 1] s = x^2 + y^2
-    D = np.stack([2 * x, 2 * y, np.ones_like(x)], axis=2)
-    Dt = np.swapaxes(D, 1, 2)
-    s = np.linalg.solve(Dt @ D, Dt @ (x**2 + y**2)[..., None])[..., 0]
-    r0 = np.sqrt(np.maximum(s[:, 2] + s[:, 0] ** 2 + s[:, 1] ** 2, 1e-30))
-
-    def circle(p):
-        dx, dy = x - p[:, :1], y - p[:, 1:2]
-        d = np.hypot(dx, dy)
-        dd = np.where(d > 0, d, 1.0)
-        J = np.stack([-dx / dd, -dy / dd, -np.ones_like(d)], axis=2)
-        return d - p[:, 2:3], J
-
-    p = _gauss_newton(circle, np.column_stack([s[:, 0], s[:, 1], r0]),
-                      lower=np.array([-np.inf, -np.inf, 0.0]))
+    p = levenberg_marquardt(circle_residuals(x, y), algebraic_circle(x, y),
+                            lower=CIRCLE_LOWER)
     centre = zm[:, 0] + scale[:, 0] * (p[:, 0] + 1j * p[:, 1])
     ok &= np.isfinite(p[:, 2]) & (p[:, 2] > 0)
     theta = np.unwrap(np.angle(Z - centre[:, None]), axis=1)
@@ -363,16 +315,8 @@ def circle_fit_batch(frequency_hz: np.ndarray, Y: np.ndarray) -> tuple[np.ndarra
     z0 = np.clip(1.0 / (wn0 * np.where(spacing[rows, j] > 0, spacing[rows, j], 1.0)),
                  1e-7, 0.5)
 
-    def angle_law(q):
-        th_n, wn, zeta = q[:, :1], q[:, 1:2], q[:, 2:3]
-        u = (w**2 - wn**2) / (2 * zeta * wn * w)
-        k = -2.0 / (1.0 + u**2)
-        du_dwn = -w / (2 * zeta * wn**2) - 1.0 / (2 * zeta * w)
-        J = np.stack([np.ones_like(u), k * du_dwn, k * (-u / zeta)], axis=2)
-        return th_n - 2 * np.arctan(u) - theta, J
-
-    q = _gauss_newton(angle_law, np.column_stack([th0, wn0, z0]),
-                      lower=np.array([-np.inf, 0.0, 1e-7]), upper=np.array([np.inf, np.inf, 0.5]))
+    q = levenberg_marquardt(angle_law_residuals(w, theta), np.column_stack([th0, wn0, z0]),
+                            lower=ANGLE_LAW_LOWER, upper=ANGLE_LAW_UPPER)
     th_n, wn = q[:, 0], q[:, 1]
     ok &= (wn > w[0]) & (wn < w[-1])
     dth = th_n[:, None] - theta                               # > 0 above resonance

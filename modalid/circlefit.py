@@ -14,7 +14,7 @@ where ``theta_n = arg A`` is the angle of the resonance point (Ewins 2000, secti
 The fit proceeds as Kennedy and Pancu (1947) did:
 
 1. a circle is fitted to the points around the peak (algebraic fit, then geometric
-   least squares with :mod:`lmfit`);
+   least squares by Levenberg-Marquardt, :mod:`modalid.lsq`);
 2. the natural frequency is where the sweep rate ``d theta / d omega`` is largest: the
    largest angle spacing between adjacent lines brackets it, and (1) fitted to the angles
    of the selected points locates it between lines;
@@ -30,14 +30,12 @@ data whatever the frequency resolution.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, NamedTuple
+from typing import NamedTuple
 
 import numpy as np
 
 from .errors import FitError
-
-if TYPE_CHECKING:
-    import lmfit
+from .lsq import levenberg_marquardt
 
 __all__ = ["CircleFit", "circle_fit", "fit_circle"]
 
@@ -95,6 +93,48 @@ class CircleFit(NamedTuple):
         return sdof + offset
 
 
+def circle_residuals(x: np.ndarray, y: np.ndarray):
+    """Residuals ``|z - c| - R`` and Jacobian of circles ``p = (x_c, y_c, R)`` through
+    points ``x + i y`` of shape ``(B, n)``, for :func:`~modalid.lsq.levenberg_marquardt`."""
+    def resid_jac(p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        dx, dy = x - p[:, :1], y - p[:, 1:2]
+        d = np.hypot(dx, dy)
+        dd = np.where(d > 0, d, 1.0)
+        J = np.stack([-dx / dd, -dy / dd, -np.ones_like(d)], axis=2)
+        return d - p[:, 2:3], J
+    return resid_jac
+
+
+def algebraic_circle(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Kasa's algebraic circles ``(x_c, y_c, R)`` through points of shape ``(B, n)``:
+    least squares of ``[2x, 2y, 1] s = x^2 + y^2``, ``R^2 = s_3 + x_c^2 + y_c^2``."""
+    D = np.stack([2 * x, 2 * y, np.ones_like(x)], axis=2)
+    Dt = np.swapaxes(D, 1, 2)
+    s = np.linalg.solve(Dt @ D, Dt @ (x**2 + y**2)[..., None])[..., 0]
+    r0 = np.sqrt(np.maximum(s[:, 2] + s[:, 0] ** 2 + s[:, 1] ** 2, 1e-30))
+    return np.column_stack([s[:, 0], s[:, 1], r0])
+
+
+def angle_law_residuals(w: np.ndarray, theta: np.ndarray):
+    """Residuals of equation (1) and Jacobian for ``q = (theta_n, omega_n, zeta)`` given
+    the angles ``theta`` (shape ``(B, n)``) of the points at ``w`` [rad/s] (shape ``(n,)``),
+    for :func:`~modalid.lsq.levenberg_marquardt`."""
+    def resid_jac(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        th_n, wn, zeta = q[:, :1], q[:, 1:2], q[:, 2:3]
+        u = (w**2 - wn**2) / (2 * zeta * wn * w)
+        k = -2.0 / (1.0 + u**2)
+        du_dwn = -w / (2 * zeta * wn**2) - 1.0 / (2 * zeta * w)
+        J = np.stack([np.ones_like(u), k * du_dwn, k * (-u / zeta)], axis=2)
+        return th_n - 2 * np.arctan(u) - theta, J
+    return resid_jac
+
+
+#: bounds of ``(theta_n, omega_n, zeta)`` in the fit of equation (1)
+ANGLE_LAW_LOWER = np.array([-np.inf, 0.0, 1e-7])
+ANGLE_LAW_UPPER = np.array([np.inf, np.inf, 0.5])
+CIRCLE_LOWER = np.array([-np.inf, -np.inf, 0.0])
+
+
 def fit_circle(z: np.ndarray) -> tuple[complex, float, float]:
     """Least-squares circle through complex points.
 
@@ -113,11 +153,10 @@ def fit_circle(z: np.ndarray) -> tuple[complex, float, float]:
     Notes
     -----
     The algebraic (Kasa) fit, linear in ``(2 x_c, 2 y_c, R^2 - |c|^2)``, starts a
-    geometric fit minimising ``sum (|z - c| - R)^2`` with :func:`lmfit.minimize`
-    (Levenberg-Marquardt).
+    geometric fit minimising ``sum (|z - c| - R)^2`` by Levenberg-Marquardt
+    (:func:`modalid.lsq.levenberg_marquardt`), on coordinates centred on the points'
+    mean and scaled by their largest distance from it.
     """
-    import lmfit
-
     z = np.asarray(z, dtype=complex)
     if z.size < 3:
         raise FitError(f"a circle needs at least 3 points, got {z.size}")
@@ -125,25 +164,17 @@ def fit_circle(z: np.ndarray) -> tuple[complex, float, float]:
     if not np.isfinite(scale) or scale == 0:
         raise FitError("the points to fit a circle to coincide or are not finite")
     u = (z - z.mean()) / scale            # conditioned coordinates
-    x, y = u.real, u.imag
-    M = np.column_stack([2 * x, 2 * y, np.ones_like(x)])
-    sol, *_ = np.linalg.lstsq(M, x**2 + y**2, rcond=None)
-    xc, yc = sol[0], sol[1]
-    r0 = np.sqrt(max(sol[2] + xc**2 + yc**2, 1e-30))
-
-    params = lmfit.Parameters()
-    params.add("xc", value=xc)
-    params.add("yc", value=yc)
-    params.add("r", value=r0, min=0.0)
-
-    def resid(p: lmfit.Parameters) -> np.ndarray:
-        return np.hypot(x - p["xc"].value, y - p["yc"].value) - p["r"].value
-
-    out = lmfit.minimize(resid, params, method="leastsq")
-    xc, yc, r = out.params["xc"].value, out.params["yc"].value, out.params["r"].value
+    x, y = u.real[None], u.imag[None]
+    try:
+        p0 = algebraic_circle(x, y)
+    except np.linalg.LinAlgError:
+        raise FitError("the points to fit a circle to are collinear") from None
+    resid_jac = circle_residuals(x, y)
+    p = levenberg_marquardt(resid_jac, p0, lower=CIRCLE_LOWER)
+    xc, yc, r = p[0]
     if not (np.isfinite(r) and r > 0):
         raise FitError("the circle fit did not converge")
-    res = float(np.sqrt(np.mean(resid(out.params) ** 2)) / r)
+    res = float(np.sqrt(np.mean(resid_jac(p)[0] ** 2)) / r)
     return complex(z.mean() + scale * (xc + 1j * yc)), float(r * scale), res
 
 
@@ -158,11 +189,6 @@ def _select(f: np.ndarray, a2: np.ndarray, k: int, n_min_side: int) -> tuple[int
                                                         or hi - k < n_min_side):
         hi += 1
     return lo, hi + 1
-
-
-def _angle_law(theta_n: float, wn: float, zeta: float, w: np.ndarray) -> np.ndarray:
-    """Equation (1): angle of the point at ``w`` seen from the centre."""
-    return theta_n - 2 * np.arctan((w**2 - wn**2) / (2 * zeta * wn * w))
 
 
 def circle_fit(frequency_hz: np.ndarray, Y: np.ndarray, peak_index: int | None = None, *,
@@ -192,8 +218,6 @@ def circle_fit(frequency_hz: np.ndarray, Y: np.ndarray, peak_index: int | None =
         Peak on the edge of the data, too few points around it, a degenerate circle, or
         angles that do not sweep through the resonance.
     """
-    import lmfit
-
     f = np.asarray(frequency_hz, dtype=float)
     Y = np.asarray(Y, dtype=complex)
     if not np.all(np.isfinite(Y)):
@@ -225,17 +249,9 @@ def circle_fit(frequency_hz: np.ndarray, Y: np.ndarray, peak_index: int | None =
     theta_n0 = 0.5 * (theta[j] + theta[j + 1])
     zeta0 = 1.0 / (wn0 * spacing[j])                # d theta/d omega = 1/(zeta omega_n) at omega_n
 
-    params = lmfit.Parameters()
-    params.add("theta_n", value=theta_n0)
-    params.add("wn", value=wn0)
-    params.add("zeta", value=zeta0, min=1e-7, max=0.5)
-
-    def resid(p: lmfit.Parameters) -> np.ndarray:
-        return _angle_law(p["theta_n"].value, p["wn"].value, p["zeta"].value, w) - theta
-
-    # trust-region least squares: MINPACK's bounded-parameter transform stalls here
-    out = lmfit.minimize(resid, params, method="least_squares")
-    wn, theta_n = out.params["wn"].value, out.params["theta_n"].value
+    q0 = np.array([[theta_n0, wn0, np.clip(zeta0, 1e-7, 0.5)]])
+    theta_n, wn, _ = levenberg_marquardt(angle_law_residuals(w, theta[None]), q0,
+                                         lower=ANGLE_LAW_LOWER, upper=ANGLE_LAW_UPPER)[0]
     if not w[0] < wn < w[-1]:
         raise FitError(f"the circle fit near {f[k]:g} Hz put the natural frequency outside "
                        "the points fitted")
