@@ -21,6 +21,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .errors import FitError
+from .prominence import prominent_peaks
 
 __all__ = ["PeakEstimate", "ResolutionWarning", "find_mode_peaks", "half_power",
            "mode_indicator"]
@@ -104,7 +105,8 @@ def find_mode_peaks(frequency_hz: np.ndarray, indicator: np.ndarray, *,
         (or 3 lines) of one already kept is the same mode and is dropped.
     min_prominence_db : float
         Minimum prominence in dB (``20 log10``) of a peak over the higher of the two
-        valleys that separate it from higher peaks (:func:`scipy.signal.find_peaks`).
+        valleys that separate it from higher peaks
+        (:func:`modalid.prominence.prominent_peaks`).
     max_peaks : int, optional
         Keep at most this many, the most prominent.
 
@@ -113,8 +115,6 @@ def find_mode_peaks(frequency_hz: np.ndarray, indicator: np.ndarray, *,
     ndarray of int
         Peak lines in increasing frequency; peaks on the first or last line excluded.
     """
-    from scipy.signal import find_peaks
-
     f = np.asarray(frequency_hz, dtype=float)
     curves = np.atleast_2d(np.asarray(indicator, dtype=float))
     if curves.shape[-1] != f.size:
@@ -123,8 +123,8 @@ def find_mode_peaks(frequency_hz: np.ndarray, indicator: np.ndarray, *,
     cand: list[tuple[float, int]] = []
     for c in curves:
         db = 20 * np.log10(np.maximum(c, np.finfo(float).tiny))
-        idx, props = find_peaks(db, prominence=min_prominence_db)
-        cand += [(float(pr), int(k)) for k, pr in zip(idx, props["prominences"], strict=True)]
+        idx, prominences = prominent_peaks(db, min_prominence_db)
+        cand += [(float(pr), int(k)) for k, pr in zip(idx, prominences, strict=True)]
     found: list[int] = []
     for _, k in sorted(cand, reverse=True):
         if all(abs(f[k] - f[j]) > max(0.01 * f[k], 3 * df) for j in found):

@@ -22,6 +22,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .prominence import prominent_peaks
 from .records import Hit
 
 __all__ = ["HitRejection", "QualitySettings", "check_hit", "find_clipping", "find_double_hit"]
@@ -74,7 +75,7 @@ def find_double_hit(force: np.ndarray, fs: float, *,
 
     A second impact is any peak of ``|force|`` other than the main one whose
     *prominence* (height above the higher of the two valleys separating it from the main
-    peak, :func:`scipy.signal.find_peaks`) is at least ``double_hit_level`` times the peak
+    peak) is at least ``double_hit_level`` times the peak
     force. Prominence catches a rebound that merges with the first pulse (the force dips
     and rises again) as well as a separate later or earlier impact, while noise and the
     smooth flanks of a single pulse have no such peak.
@@ -94,15 +95,13 @@ def find_double_hit(force: np.ndarray, fs: float, *,
         E.g. ``"double hit: second impact 4.1 ms after the main one, at 38 % of its peak
         force"``.
     """
-    from scipy.signal import find_peaks
-
     f = np.asarray(force, dtype=float)
     a = np.abs(f - np.median(f))
     main = int(np.argmax(a))
     peak = a[main]
     if peak == 0:
         return None
-    idx, _ = find_peaks(np.r_[0.0, a, 0.0], prominence=settings.double_hit_level * peak)
+    idx, _ = prominent_peaks(np.r_[0.0, a, 0.0], settings.double_hit_level * peak)
     idx = idx - 1
     others = idx[idx != main]
     if others.size == 0:

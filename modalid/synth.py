@@ -39,7 +39,6 @@ from typing import Literal
 
 import numpy as np
 import pandas as pd
-from scipy import signal
 
 from .errors import DataError
 from .records import AXIS_NAMES, HammerTest, Hit, Measurement, dof_label
@@ -585,6 +584,8 @@ def _antialias_filter(spec: SimulationSpec) -> tuple[np.ndarray, int]:
     Returns the taps (odd length ``2 D + 1``, unit DC gain) and the half-length D, a
     multiple of ``oversample`` so the centre tap falls on an output sample.
     """
+    from scipy import signal  # lazy: 1 s to import, and true_modes() needs none of it
+
     q = spec.oversample
     n, beta = signal.kaiserord(90.0, 0.2 * spec.fs / (0.5 * q * spec.fs))
     half = int(np.ceil((n // 2) / q)) * q
@@ -595,6 +596,8 @@ def _antialias_filter(spec: SimulationSpec) -> tuple[np.ndarray, int]:
 def _acquire(x_hi: np.ndarray, taps: np.ndarray, half: int, q: int, n: int) -> np.ndarray:
     """Filter and decimate continuous samples; output j is centred on hi-rate sample
     ``j q + half`` (zero phase)."""
+    from scipy import signal
+
     y = signal.upfirdn(taps, x_hi, down=q, axis=-1)
     start = 2 * half // q
     return y[..., start:start + n]
