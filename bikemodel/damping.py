@@ -48,7 +48,6 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import brentq
 
 from .compliant import model_matrices
 from .core.units import BENCHMARK_GRAVITY
@@ -327,6 +326,8 @@ def critical_damping(
         s = damping_study(params, compliance, [c], v_max=v_top, dv=0.05, n_speeds=2, g=g)
         onset = s.wobble_onset[0, 0]
         return (v_top if math.isnan(onset) else onset) - speed
+
+    from scipy.optimize import brentq  # lazy: 0.6 s to import, and the figures need none
 
     hi = max(compliance.c_beta, 1.0)
     while gap(hi) <= 0:

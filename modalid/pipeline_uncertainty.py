@@ -59,7 +59,6 @@ from types import MappingProxyType
 from typing import Any
 
 import numpy as np
-from scipy import special  # t and normal quantiles; scipy.stats costs ~1 s to import
 
 from bikemodel import BicycleParameters, Compliance, StabilityResult
 from bikemodel.core.errors import Fork2bikeError
@@ -521,6 +520,8 @@ def _chain_values(report: StiffnessReport) -> dict[str, float]:
 # Intervals and budgets
 # ---------------------------------------------------------------------------------------
 def _interval(key: str, value: float, samples: np.ndarray, dof: float) -> Interval:
+    from scipy import special  # t and normal quantiles (scipy.stats costs ~1 s to import)
+
     label, unit = OUTPUTS[key]
     good = samples[np.isfinite(samples)]
     sd = float(np.std(good, ddof=1)) if good.size > 1 else math.nan

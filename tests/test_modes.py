@@ -88,3 +88,22 @@ def test_classification_is_vectorised_over_designs_and_speeds():
     together = classify_modes(lam, compliant=True)
     for i in range(2):
         assert_allclose(together[i], classify_modes(lam[i], compliant=True), atol=0)
+
+
+@pytest.mark.parametrize("m", range(1, 10))
+def test_min_cost_assignment_equals_scipy(m):
+    from scipy.optimize import linear_sum_assignment
+
+    from bikemodel.modes import min_cost_assignment
+
+    rng = np.random.default_rng(m)
+    for _ in range(40):
+        cost = rng.exponential(size=(m, m))
+        cols = min_cost_assignment(cost)
+        ref = linear_sum_assignment(cost)[1]
+        # random costs have one optimum: the same assignment, not only the same total
+        np.testing.assert_array_equal(cols, ref)
+    # and a permuted identity is undone: row perm[j] of eye[:, perm] is free at column j
+    perm = rng.permutation(m)
+    np.testing.assert_array_equal(min_cost_assignment(1.0 - np.eye(m)[:, perm]),
+                                  np.argsort(perm))
