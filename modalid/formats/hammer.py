@@ -324,10 +324,23 @@ def _save_hdf5(test: HammerTest, path: Path) -> Path:
     return path
 
 
+#: The attributes of a channel's dataset that are read.
+CHANNEL_ATTRS = ("units", "sensitivity", "sensitivity_units", "full_scale", "direction")
+
+
+def _read_attrs(obj, names: tuple[str, ...]) -> dict:
+    """The attributes ``names`` that ``obj`` has, read once: each HDF5 look-up costs
+    ~0.1 ms, and a test has hundreds of channels. Others (a vendor's) are not read."""
+    present = set(obj.attrs)
+    return {n: obj.attrs[n] for n in names if n in present}
+
+
 def _attr(obj, name: str, where: str):
-    if name not in obj.attrs:
+    """Attribute ``name`` of an HDF5 object, or of a dict of attributes already read."""
+    attrs = obj if isinstance(obj, dict) else obj.attrs
+    if name not in attrs:
         raise DataError(f"{where}: missing attribute {name!r}")
-    v = obj.attrs[name]
+    v = attrs[name]
     return v.decode() if isinstance(v, bytes) else v
 
 
@@ -364,19 +377,23 @@ def _str_list(v, what: str = "") -> list[str]:
 def _read_channel(group, name: str, where: str, units: dict[str, float], kind: str):
     import h5py
 
-    if name not in group or not isinstance(group[name], h5py.Dataset):
+    try:
+        d = group[name]     # (group.get looks the name up twice)
+    except KeyError:
+        d = None
+    if not isinstance(d, h5py.Dataset):
         raise DataError(f"{where}: missing dataset {name!r}")
-    d = group[name]
     w = f"{where}/{name}"
     if d.ndim != 1:
         raise DataError(f"{w}: must be 1-D, has shape {d.shape}")
     if d.dtype.kind not in "iuf":
         raise DataError(f"{w}: must hold real numbers, not {d.dtype} data")
-    unit = str(_attr(d, "units", w))
+    attrs = _read_attrs(d, CHANNEL_ATTRS)
+    unit = str(_attr(attrs, "units", w))
     if unit.strip() in VOLTAGE_UNITS:
         # a raw DAQ channel: attributes sensitivity and sensitivity_units convert it
-        sens = _float_attr(d, "sensitivity", w) if "sensitivity" in d.attrs else None
-        sens_unit = str(_attr(d, "sensitivity_units", w)) if "sensitivity_units" in d.attrs \
+        sens = _float_attr(attrs, "sensitivity", w) if "sensitivity" in attrs else None
+        sens_unit = str(_attr(attrs, "sensitivity_units", w)) if "sensitivity_units" in attrs \
             else None
         factor = channel_factor(unit, kind, w, sensitivity=sens, sensitivity_unit=sens_unit)
     else:
@@ -384,11 +401,11 @@ def _read_channel(group, name: str, where: str, units: dict[str, float], kind: s
     x = d[()].astype(float)
     _check_finite(x, w)
     full = None
-    if "full_scale" in d.attrs:
-        full = _float_attr(d, "full_scale", w) * factor
+    if "full_scale" in attrs:
+        full = _float_attr(attrs, "full_scale", w) * factor
         if full <= 0:
             raise DataError(f"{w}: attribute 'full_scale' must be positive")
-    return x * factor, full, d
+    return x * factor, full, attrs
 
 
 def _is_int_scalar(v) -> bool:
@@ -467,10 +484,11 @@ def _parse_hdf5(f: h5py.File, path: Path) -> HammerTest:
         hits, dirs = [], None
         for hit_id, gh in ge.items():
             wh = f"{we}/{hit_id}"
-            fs = _float_attr(gh, "fs", wh)
+            hit_attrs = _read_attrs(gh, ("fs", "t0"))
+            fs = _float_attr(hit_attrs, "fs", wh)
             if fs <= 0:
                 raise DataError(f"{wh}: attribute 'fs' must be positive, not {fs}")
-            t0 = _float_attr(gh, "t0", wh)
+            t0 = _float_attr(hit_attrs, "t0", wh)
             force, f_range, _ = _read_channel(gh, "force", wh, FORCE_UNITS, "force")
             check_impact(force, f"{wh}/force")
             resp, r_ranges, hdirs = [], [], []
