@@ -221,13 +221,19 @@ def eigenvalue_figure(
         One axes (rigid) or three (compliant: eigenvalues, wobble real part,
         wobble frequency), sharing the speed axis.
     """
+    from .core.figures import inch_margins
+
     compliant = "wobble" in sweep.labels
     if compliant:
         fig, (top, mid, bottom) = plt.subplots(
-            3, 1, figsize=(9, 8), sharex=True, gridspec_kw={"height_ratios": [3.2, 1, 1]},
-            layout="constrained")
+            3, 1, figsize=(9, 8), sharex=True, gridspec_kw={"height_ratios": [3.2, 1, 1]})
     else:
-        fig, top = plt.subplots(figsize=(9, 5.2), layout="constrained")
+        fig, top = plt.subplots(figsize=(9, 5.2))
+    # fixed margins (a layout engine costs two more draws): two-line labels on the left,
+    # the legends (at most ~2.5 in wide) on the right, the title's lines on top
+    lines = title.count("\n") + 1 if title else 0
+    fig.subplots_adjust(hspace=0.12, **inch_margins(fig, left=0.95, right=2.55,
+                                                     top=0.3 + 0.23 * lines, bottom=0.55))
     plot_eigenvalues(sweep, result=result, ax=top, ylim=ylim)
     if compliant:
         top.set_xlabel("")
@@ -263,6 +269,8 @@ def plot_mode_shapes(
     -------
     Figure
     """
+    from .core.figures import inch_margins
+
     i = int(np.argmin(np.abs(sweep.speeds - speed)))
     n = len(sweep.coordinates)
     cols = [j for j in range(len(sweep.labels)) if sweep.eigenvalues[i, j].imag >= -1e-12]
@@ -276,8 +284,9 @@ def plot_mode_shapes(
         keep.append(j)
     n_cols = 2 if len(keep) == 4 else min(len(keep), 3)
     n_rows = math.ceil(len(keep) / n_cols)
+    own = fig is None
     if fig is None:
-        fig = plt.figure(figsize=(3.6 * n_cols + 1.6, 3.9 * n_rows + 0.6), layout="constrained")
+        fig = plt.figure(figsize=(3.6 * n_cols + 1.9, 3.9 * n_rows + 0.6))
     coord_names = {"phi": r"lean $\varphi$", "delta": r"steer $\delta$",
                    "beta": r"compliance $\beta$"}
     coord_short = {"phi": r"$\varphi$", "delta": r"$\delta$", "beta": r"$\beta$"}
@@ -313,7 +322,12 @@ def plot_mode_shapes(
         ax.set_xlabel("   ".join(rows), fontsize=9, labelpad=8)
     handles = [Line2D([], [], color=coord_colours[c], lw=2.5,
                       label=coord_names[sweep.coordinates[c]]) for c in range(n)]
-    fig.legend(handles=handles, loc="outside right center", fontsize=10, frameon=False,
+    if own:
+        # fixed margins (a layout engine costs two more draws): each diagram has three
+        # title lines above it and a line of amplitudes below, the legend ~1.9 in
+        fig.subplots_adjust(wspace=0.35, hspace=0.62,
+                            **inch_margins(fig, left=0.45, right=1.95, top=1.3, bottom=0.5))
+    fig.legend(handles=handles, loc="center right", fontsize=10, frameon=False,
                title="amplitude / phase\nrelative to the\nlargest coordinate",
                title_fontsize=9)
     fig.suptitle(f"Mode shapes at v = {sweep.speeds[i]:.2f} m/s", fontsize=12)

@@ -31,9 +31,9 @@ __all__ = ["register"]
 
 
 def _run(args: argparse.Namespace) -> int:
-    import matplotlib
+    from bikemodel.core.cli import files_backend
 
-    matplotlib.use("Agg")  # a command draws into files; only entry points choose a backend
+    files_backend()  # a command draws into files; only entry points choose a backend
     from .pipeline import run_pipeline
     from .pipeline_definition import load_definition
     from .pipeline_report import (
@@ -65,12 +65,16 @@ def _run(args: argparse.Namespace) -> int:
         if args.resamples < 2:
             raise UsageError(f"--resamples {args.resamples}: must be at least 2")
         settings = replace(settings, enabled=True, resamples=args.resamples)
+    import pandas  # noqa: F401 - the run needs it: loaded before the warm figure process
+    #                               forks (OutputFolder), which then has it for free
+
     with OutputFolder(out) as folder:
-        # the figures of the nominal chain are drawn by worker processes while the
-        # uncertainty step runs
+        # the figures are drawn by worker processes as soon as their results exist: the
+        # fork's fit during the wheel's, the others during the uncertainty step
         result = run_pipeline(definition, progress=say, uncertainty=settings,
                               strict=True if args.strict else None,
-                              on_nominal=folder.start_figures)
+                              on_nominal=folder.start_figures,
+                              on_identified=folder.start_component_figure)
         for w in result.warnings:
             say(f"warning: {w}")
         say("writing the report and figures")

@@ -168,7 +168,9 @@ def run_pipeline(definition: PipelineDefinition | str | Path | None = None, *,
                  progress: Callable[[str], None] | None = None,
                  uncertainty: UncertaintySettings | None = None,
                  strict: bool | None = None,
-                 on_nominal: Callable[[PipelineResult], None] | None = None) -> PipelineResult:
+                 on_nominal: Callable[[PipelineResult], None] | None = None,
+                 on_identified: Callable[[ComponentResult], None] | None = None
+                 ) -> PipelineResult:
     """Run the whole chain: hammer tests -> FRFs -> modes -> stiffness -> bicycle stability.
 
     Parameters
@@ -190,6 +192,10 @@ def run_pipeline(definition: PipelineDefinition | str | Path | None = None, *,
         Called with the result of the nominal chain (``uncertainty`` None) before the
         uncertainty step starts, e.g. to draw its figures meanwhile
         (:meth:`modalid.pipeline_report.OutputFolder.start_figures`).
+    on_identified : callable, optional
+        Called with the fork's, then the wheel's :class:`ComponentResult` as soon as
+        each is identified, e.g. to draw its fit figure meanwhile
+        (:meth:`modalid.pipeline_report.OutputFolder.start_component_figure`).
 
     Returns
     -------
@@ -228,8 +234,12 @@ def run_pipeline(definition: PipelineDefinition | str | Path | None = None, *,
         clock = now
 
     fork, fork_test = _identify(d.fork, d, messages, note)
+    if on_identified is not None:
+        on_identified(fork)
     lap("fork: FRFs and modes")
     wheel, wheel_test = _identify(d.wheel, d, messages, note)
+    if on_identified is not None:
+        on_identified(wheel)
     lap("wheel: FRFs and modes")
 
     note("stiffness: sections 2.5-2.7 with the fitted modes")

@@ -19,6 +19,7 @@ import re
 import secrets
 import shutil
 from collections.abc import Callable, Mapping, Sequence
+from functools import partial
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Self
 
@@ -441,25 +442,29 @@ def _fit_figure(comp: ComponentResult):
 
     from . import plots
 
-    fig = plt.figure(figsize=(13, 8), layout="constrained")
-    grid = fig.add_gridspec(2, 3, height_ratios=[1, 1.2])
-    ax = fig.add_subplot(grid[0, :])
+    # Fixed margins, not a layout engine, which draws the figure twice more to measure it:
+    # the indicator's table and legend need ~2.5 in on its right, the colour bar ~1 in.
+    fig = plt.figure(figsize=(13, 8))
+    ax = fig.add_subplot(fig.add_gridspec(1, 1, left=0.07, right=0.80, top=0.955,
+                                          bottom=0.595)[0])
+    grid = fig.add_gridspec(1, 3, left=0.07, right=0.965, top=0.48, bottom=0.065,
+                            wspace=0.36)
     plots.plot_indicator(comp.fit, ax=ax)
     sel = comp.spec.selector
     if sel.band_hz is not None:
         ax.axvspan(*sel.band_hz, color="C2", alpha=0.12,
                    label=f"{comp.spec.mode_name} mode band")
     else:
-        ax.axvline(sel.near_hz, color="C2", ls=":", label=f"{comp.spec.mode_name} mode "
+        ax.axvline(sel.near_hz, color="C2", ls=":", label=f"{comp.spec.mode_name} mode\n"
                    f"expected near {sel.near_hz:g} Hz")
     ax.legend(loc="lower left", bbox_to_anchor=(1.02, 0.0), fontsize=8, frameon=False)
     ax.set_title(f"{comp.test_name}: mode indicator; mode {comp.selected + 1} is the "
                  f"{comp.spec.mode_name} mode ({sel.describe()})", fontsize=10)
     circle = next((c for c in comp.fit.circles if c.mode == comp.selected + 1), None)
     if circle is not None:
-        plots.plot_circle(circle, ax=fig.add_subplot(grid[1, 0]))
+        plots.plot_circle(circle, ax=fig.add_subplot(grid[0, 0]))
     else:  # peak picking: no circle; the indicator around the mode instead
-        zoom = fig.add_subplot(grid[1, 0])
+        zoom = fig.add_subplot(grid[0, 0])
         plots.plot_indicator(comp.fit, ax=zoom, table=False)
         half = max(10 * comp.damping_ratio * comp.frequency_hz, 1.0)
         zoom.set_xlim(comp.frequency_hz - half, comp.frequency_hz + half)
@@ -468,7 +473,7 @@ def _fit_figure(comp: ComponentResult):
                        f"{comp.frequency_hz:.4g} Hz", fontsize=9)
     frf = comp.frf
     if frf.points and np.all(np.isfinite(frf.output_coordinates)):
-        views = (fig.add_subplot(grid[1, 1]), fig.add_subplot(grid[1, 2]))
+        views = (fig.add_subplot(grid[0, 1]), fig.add_subplot(grid[0, 2]))
         plots.plot_shape_views(comp.fit, comp.selected + 1, points=frf.points,
                                output_points=frf.output_points, edges=frf.edges, axes=views)
         for a in views:
@@ -478,21 +483,45 @@ def _fit_figure(comp: ComponentResult):
 
 FIGURE_DPI = 110
 
+#: What the figure makers need imported (for :class:`OutputFolder`'s warm figure process).
+FIGURE_MODULES = ("pandas", "matplotlib.pyplot", "modalid.plots", "bikemodel.plots",
+                  "modalid.uncertainty_plots", "modalid.pipeline_report")
+
+
+# The figure makers as module-level functions that import their plotting module when
+# called: a partial of one is sent to a warm figure process, and the caller, which only
+# builds the partial, never imports matplotlib (0.5 s) itself.
+def _eigenvalue_figure(*args, **kwargs):
+    from bikemodel.plots import eigenvalue_figure
+
+    return eigenvalue_figure(*args, **kwargs)
+
+
+def _mode_shapes_figure(*args, **kwargs):
+    from bikemodel.plots import plot_mode_shapes
+
+    return plot_mode_shapes(*args, **kwargs)
+
+
+def _uncertainty_figure(*args, **kwargs):
+    from .uncertainty_plots import uncertainty_figure
+
+    return uncertainty_figure(*args, **kwargs)
+
 
 def _nominal_figures(result: PipelineResult) -> dict[str, Callable[[], Any]]:
     """The figures of a run that need no uncertainty step: file name -> figure maker."""
-    from bikemodel.plots import eigenvalue_figure, plot_mode_shapes
-
     c = result.compliance
     title = (f"{result.definition.title}\nk_β = {c.k_beta:.0f} N·m/rad, "
              f"c_β = {c.c_beta:.1f} N·m·s/rad, h_W = {c.h_W:.3f} m (identified)")
+    # partials of module-level functions, so that a warm figure process can be sent them
     return {
-        "fork_fit.png": lambda: _fit_figure(result.fork),
-        "wheel_fit.png": lambda: _fit_figure(result.wheel),
-        "eigenvalues.png": lambda: eigenvalue_figure(result.sweep, result=result.stability,
-                                                     title=title),
-        "mode_shapes.png": lambda: plot_mode_shapes(result.sweep,
-                                                    result.definition.modes_speed),
+        "fork_fit.png": partial(_fit_figure, result.fork),
+        "wheel_fit.png": partial(_fit_figure, result.wheel),
+        "eigenvalues.png": partial(_eigenvalue_figure, result.sweep, result=result.stability,
+                                   title=title),
+        "mode_shapes.png": partial(_mode_shapes_figure, result.sweep,
+                                   result.definition.modes_speed),
     }
 
 
@@ -524,10 +553,8 @@ def write_outputs(result: PipelineResult, folder: str | os.PathLike, *,
     named = Path(final) if final is not None else out
     workers = workers if workers is not None else FigureWorkers(parallel=False)
     if result.uncertainty is not None:
-        from .uncertainty_plots import uncertainty_figure
-
-        workers.submit(lambda: uncertainty_figure(result.uncertainty,
-                                                  title=result.definition.title),
+        workers.submit(partial(_uncertainty_figure, result.uncertainty,
+                               title=result.definition.title),
                        out / "uncertainty.png", dpi=FIGURE_DPI)
     if not nominal_figures_done:
         for name, make in _nominal_figures(result).items():
@@ -709,7 +736,10 @@ class OutputFolder:
         from bikemodel.core.figures import FigureWorkers
 
         self.out = Path(out)
-        self.workers = FigureWorkers(parallel=parallel, max_workers=8)
+        # a warm figure process from the start: it imports matplotlib (and what the
+        # figures' records need) on an idle core while the chain runs
+        self.workers = FigureWorkers(parallel=parallel, max_workers=8, warm=FIGURE_MODULES)
+        self._started: set[str] = set()
         self._nominal_started = False
         remove_stale_runs(self.out)
         # Build next to DIR (same file system, so the swap is one rename); os.mkdir
@@ -728,13 +758,26 @@ class OutputFolder:
         if exc_type is not None:
             self.abort()
 
+    def start_component_figure(self, comp: ComponentResult) -> None:
+        """Start drawing the fit figure of the fork or the wheel, as soon as it is
+        identified (:func:`~modalid.pipeline.run_pipeline`'s ``on_identified``)."""
+        from bikemodel.core.fileio import immediate_writes
+
+        name = f"{comp.spec.role}_fit.png"
+        with immediate_writes():
+            self.workers.submit(partial(_fit_figure, comp), self.build / name,
+                                dpi=FIGURE_DPI)
+        self._started.add(name)
+
     def start_figures(self, result: PipelineResult) -> None:
-        """Start drawing the figures that do not depend on the uncertainty step."""
+        """Start drawing the figures that do not depend on the uncertainty step (those
+        :meth:`start_component_figure` has not started)."""
         from bikemodel.core.fileio import immediate_writes
 
         with immediate_writes():
             for name, make in _nominal_figures(result).items():
-                self.workers.submit(make, self.build / name, dpi=FIGURE_DPI)
+                if name not in self._started:
+                    self.workers.submit(make, self.build / name, dpi=FIGURE_DPI)
         self._nominal_started = True
 
     def write(self, result: PipelineResult) -> None:
@@ -742,9 +785,12 @@ class OutputFolder:
         from bikemodel.core.fileio import immediate_writes
 
         try:
+            if not self._nominal_started:
+                self.start_figures(result)
             with immediate_writes():
                 write_outputs(result, self.build, final=self.out, workers=self.workers,
-                              nominal_figures_done=self._nominal_started)
+                              nominal_figures_done=True)
+            self.workers.close()
             _publish(self.build, self.out)
         except OSError as exc:  # the with-block's exit aborts the build
             raise InputFileError(f"--out {self.out}: cannot be written ({exc})") from None

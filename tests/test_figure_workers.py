@@ -156,3 +156,109 @@ def test_a_fork_that_fails_draws_the_figure_here(tmp_path, monkeypatch):
     with FigureWorkers(parallel=True) as workers:
         workers.submit(lambda: _line_figure(3), tmp_path / "here.png", dpi=50)
     assert [p.name for p in tmp_path.iterdir()] == ["here.png"]
+
+
+# --- the warm figure process (``warm=``): makers sent pickled to a zygote's children ---
+WARM = ("matplotlib.pyplot",)
+
+
+def _broken_maker():
+    raise ZeroDivisionError("planted in a warm child")
+
+
+def _user_error_maker():
+    raise InputFileError("z.toml: planted")
+
+
+def _killed_maker():
+    import signal
+
+    os.kill(os.getpid(), signal.SIGKILL)
+
+
+def _slow_maker():
+    time.sleep(5)
+    return _line_figure(3)
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    return True
+
+
+def test_warm_mode_writes_the_same_files_and_ends_its_process(tmp_path):
+    from functools import partial
+
+    (tmp_path / "warm").mkdir()
+    (tmp_path / "seq").mkdir()
+    workers = FigureWorkers(parallel=True, max_workers=2, warm=WARM)
+    zygote = workers._zygote.pid
+    for n in (3, 5, 8):
+        workers.submit(partial(_line_figure, n), tmp_path / "warm" / f"f{n}.png", dpi=50)
+    # a lambda cannot be pickled: a worker forked from here draws it, as without warm
+    workers.submit(lambda: _line_figure(9), tmp_path / "warm" / "f9.png", dpi=50)
+    workers.wait()
+    workers.close()
+    assert not _alive(zygote)
+    with FigureWorkers(parallel=False) as seq:
+        for n in (3, 5, 8, 9):
+            seq.submit(partial(_line_figure, n), tmp_path / "seq" / f"f{n}.png", dpi=50)
+    assert sorted(p.name for p in (tmp_path / "warm").iterdir()) == [
+        "f3.png", "f5.png", "f8.png", "f9.png"]     # no job or temporary file left
+    for n in (3, 5, 8, 9):
+        assert (tmp_path / "warm" / f"f{n}.png").read_bytes() == (
+            tmp_path / "seq" / f"f{n}.png").read_bytes()
+
+
+def test_warm_mode_reports_bugs_errors_and_a_killed_child(tmp_path):
+    from functools import partial
+
+    with pytest.raises(FigureError, match=r"(?s)^1 figure\(s\) failed; the first, b\.png: "
+                       r"Traceback.*ZeroDivisionError: planted in a warm child$"), \
+            FigureWorkers(parallel=True, warm=WARM) as workers:
+        workers.submit(partial(_line_figure, 3), tmp_path / "good.png", dpi=50)
+        workers.submit(_broken_maker, tmp_path / "b.png", dpi=50)
+    assert [p.name for p in tmp_path.iterdir()] == ["good.png"]
+    with pytest.raises(InputFileError, match="^z.toml: planted$"), \
+            FigureWorkers(parallel=True, warm=WARM) as workers:
+        workers.submit(_user_error_maker, tmp_path / "u.png", dpi=50)
+    with pytest.raises(FigureError, match=r"k\.png: the worker exited with status -9"), \
+            FigureWorkers(parallel=True, warm=WARM) as workers:
+        workers.submit(_killed_maker, tmp_path / "k.png", dpi=50)
+    assert [p.name for p in tmp_path.iterdir()] == ["good.png"]
+
+
+def test_warm_mode_cancel_kills_the_process_and_its_children(tmp_path):
+    workers = FigureWorkers(parallel=True, warm=WARM)
+    zygote = workers._zygote.pid
+    start = time.perf_counter()
+    workers.submit(_slow_maker, tmp_path / "late.png", dpi=50)
+    time.sleep(0.5)             # the child is drawing (sleeping) by now
+    workers.cancel()
+    assert time.perf_counter() - start < 3
+    assert not _alive(zygote)
+    time.sleep(0.2)
+    assert not any(tmp_path.iterdir())   # no figure, job file or temporary file
+    workers.wait()
+
+
+def test_warm_mode_survives_its_process_being_killed(tmp_path):
+    import signal
+    from functools import partial
+
+    workers = FigureWorkers(parallel=True, warm=WARM)
+    os.kill(workers._zygote.pid, signal.SIGKILL)
+    time.sleep(0.1)
+    # the job cannot be handed over (or is lost): it fails with a message, never hangs
+    workers.submit(partial(_line_figure, 3), tmp_path / "a.png", dpi=50)
+    try:
+        workers.wait()
+    except FigureError as exc:
+        assert "a.png: the figure process ended before drawing it" in str(exc)
+    else:   # the zygote was gone before the hand-over: drawn by a worker of our own
+        assert (tmp_path / "a.png").is_file()
+    workers.cancel()
+    assert [p.name for p in tmp_path.iterdir()] in ([], ["a.png"])

@@ -88,12 +88,40 @@ def _chosen(commands: Mapping[str, tuple[str, str]], argv: Sequence[str]) -> str
     return None
 
 
+def files_backend() -> None:
+    """Choose matplotlib's Agg backend, for a command that draws only into files.
+
+    For command entry points only (a library function must not switch a notebook's
+    backend). When matplotlib is not loaded yet, it is not imported now (0.2 s, which a
+    command whose figures are drawn by a warm figure process never needs): ``MPLBACKEND``
+    is set for this process and its children instead, which matplotlib reads when it is
+    first imported.
+    """
+    if "matplotlib" in sys.modules:
+        import matplotlib
+
+        matplotlib.use("Agg")
+    else:
+        os.environ["MPLBACKEND"] = "Agg"
+
+
 def main(
     argv: Sequence[str] | None, *, prog: str, description: str,
     commands: Mapping[str, tuple[str, str]],
 ) -> int:
-    """Build the parser of a command and run it on ``argv``; return the exit status."""
-    return run(build_parser(prog, description, commands, argv), argv)
+    """Build the parser of a command and run it on ``argv``; return the exit status.
+
+    With ``argv`` None (a console script, ``python -m``), the heap is frozen out of the
+    cyclic collector before returning: the process is about to exit, and the
+    interpreter's final collections over the numpy, pandas and matplotlib objects of a
+    run cost ~0.1 s of nothing.
+    """
+    status = run(build_parser(prog, description, commands, argv), argv)
+    if argv is None:
+        import gc
+
+        gc.freeze()
+    return status
 
 
 def run(parser: argparse.ArgumentParser, argv: Sequence[str] | None) -> int:
