@@ -3,9 +3,11 @@
 Run ``python benchmarks/bench_pipeline.py``. It prints
 
 (a) the wall time of the console command ``modalid pipeline --out DIR`` in a fresh
-    process (imports, the whole chain, the five figures drawn by forked workers while the
-    uncertainty step runs, the report), with the default 200 resamples and with
-    ``--no-uncertainty``, best of three each, and the load average;
+    process (imports, the whole chain, the figures drawn by the warm figure process's
+    children as soon as their results exist, the report), with ``--no-uncertainty`` and
+    with the default 200 resamples, best of five each, the packages byte-compiled first
+    as an installed wheel is (:func:`pipeline_console.compile_packages`), with the load
+    average and a pure-Python loop's time to say how fast the machine ran;
 (b) the steps of :func:`modalid.pipeline.run_pipeline` in-process (as recorded in
     ``PipelineResult.timings``), best of three;
 (c) writing the outputs of one result with the figures drawn one after the other and by
@@ -19,7 +21,7 @@ import tempfile
 import time
 
 import matplotlib
-from pipeline_console import console_time
+from pipeline_console import compile_packages, console_time, python_speed
 
 from modalid.pipeline import run_pipeline
 from modalid.pipeline_report import write_output_folder
@@ -29,9 +31,12 @@ def main() -> None:
     matplotlib.use("Agg")
     print(f"CPUs available: {len(os.sched_getaffinity(0))}; load average "
           f"{os.getloadavg()[0]:.1f}")
-    on, off = console_time(), console_time("--no-uncertainty")
-    print(f"(a) modalid pipeline, fresh process: {on:.2f} s with the uncertainty step "
-          f"(200 resamples), {off:.2f} s with --no-uncertainty (best of 3)")
+    compile_packages()
+    loop = python_speed()
+    off, on = console_time("--no-uncertainty", repeat=5), console_time(repeat=5)
+    print(f"(a) modalid pipeline, fresh process: {off:.2f} s with --no-uncertainty, "
+          f"{on:.2f} s with the uncertainty step (200 resamples), best of 5; "
+          f"reference loop {loop:.3f} s (0.29 s on a fast day)")
     steps: dict[str, float] = {}
     write = {True: float("inf"), False: float("inf")}
     for _ in range(3):

@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import compileall
 import os
 import shutil
 import subprocess
@@ -10,6 +11,31 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+
+
+def compile_packages() -> None:
+    """Byte-compile ``modalid`` and ``bikemodel`` where they are imported from.
+
+    An installed wheel is compiled by pip at install time; an editable checkout is
+    compiled by its first run, unless ``PYTHONDONTWRITEBYTECODE`` is set (as on the
+    project's machines), when every run compiles ~60 modules again (~0.2 s). The timings
+    are of the installed case.
+    """
+    import bikemodel
+    import modalid
+
+    for pkg in (modalid, bikemodel):
+        compileall.compile_dir(os.path.dirname(pkg.__file__), quiet=1)
+
+
+def python_speed() -> float:
+    """Seconds for a fixed pure-Python loop: the same machine runs 30-50 % slower at
+    times, so the console timings are printed beside this."""
+    t0 = time.perf_counter()
+    s = 0
+    for i in range(3_000_000):
+        s += i
+    return time.perf_counter() - t0
 
 
 def console_time(*options: str, repeat: int = 3) -> float:

@@ -32,8 +32,22 @@ __all__ = ["register"]
 
 def _run(args: argparse.Namespace) -> int:
     from bikemodel.core.cli import files_backend
+    from bikemodel.core.figures import FigureWorkers
+
+    from .pipeline_figures import FIGURE_MODULES
 
     files_backend()  # a command draws into files; only entry points choose a backend
+    # First thing, the warm figure process: it imports matplotlib on the idle core while
+    # this process reads the definition and the tests (OutputFolder ends it).
+    workers = FigureWorkers(max_workers=8, warm=FIGURE_MODULES)
+    try:
+        return _pipeline(args, workers)
+    except BaseException:
+        workers.cancel()
+        raise
+
+
+def _pipeline(args: argparse.Namespace, workers) -> int:
     from .pipeline import run_pipeline
     from .pipeline_definition import load_definition
     from .pipeline_report import (
@@ -65,10 +79,7 @@ def _run(args: argparse.Namespace) -> int:
         if args.resamples < 2:
             raise UsageError(f"--resamples {args.resamples}: must be at least 2")
         settings = replace(settings, enabled=True, resamples=args.resamples)
-    import pandas  # noqa: F401 - the run needs it: loaded before the warm figure process
-    #                               forks (OutputFolder), which then has it for free
-
-    with OutputFolder(out) as folder:
+    with OutputFolder(out, workers=workers) as folder:
         # the figures are drawn by worker processes as soon as their results exist: the
         # fork's fit during the wheel's, the others during the uncertainty step
         result = run_pipeline(definition, progress=say, uncertainty=settings,

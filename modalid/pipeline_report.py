@@ -18,7 +18,7 @@ import os
 import re
 import secrets
 import shutil
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from functools import partial
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Self
@@ -30,6 +30,8 @@ from bikemodel.core.version import __version__
 from bikemodel.errors import InputFileError
 from bikemodel.parameters import save_compliance
 
+from . import pipeline_figures
+from .pipeline_figures import FIGURE_MODULES, FIGURE_SAVE, nominal_figures
 from .pipeline_results import ComponentResult, PipelineResult
 from .pipeline_uncertainty import SYMBOLS, format_interval
 
@@ -436,99 +438,11 @@ def format_report(result: PipelineResult, *, figures: Mapping[str, str] | None =
 # ---------------------------------------------------------------------------------------
 # Figures and files
 # ---------------------------------------------------------------------------------------
-def _fit_figure(comp: ComponentResult):
-    """Indicator with the chosen mode marked, its circle fit and its shape in two views."""
-    import matplotlib.pyplot as plt
-
-    from . import plots
-
-    # Fixed margins, not a layout engine, which draws the figure twice more to measure it:
-    # the indicator's table and legend need ~2.5 in on its right, the colour bar ~1 in.
-    fig = plt.figure(figsize=(13, 8))
-    ax = fig.add_subplot(fig.add_gridspec(1, 1, left=0.07, right=0.80, top=0.955,
-                                          bottom=0.595)[0])
-    grid = fig.add_gridspec(1, 3, left=0.07, right=0.965, top=0.48, bottom=0.065,
-                            wspace=0.36)
-    plots.plot_indicator(comp.fit, ax=ax)
-    sel = comp.spec.selector
-    if sel.band_hz is not None:
-        ax.axvspan(*sel.band_hz, color="C2", alpha=0.12,
-                   label=f"{comp.spec.mode_name} mode band")
-    else:
-        ax.axvline(sel.near_hz, color="C2", ls=":", label=f"{comp.spec.mode_name} mode\n"
-                   f"expected near {sel.near_hz:g} Hz")
-    ax.legend(loc="lower left", bbox_to_anchor=(1.02, 0.0), fontsize=8, frameon=False)
-    ax.set_title(f"{comp.test_name}: mode indicator; mode {comp.selected + 1} is the "
-                 f"{comp.spec.mode_name} mode ({sel.describe()})", fontsize=10)
-    circle = next((c for c in comp.fit.circles if c.mode == comp.selected + 1), None)
-    if circle is not None:
-        plots.plot_circle(circle, ax=fig.add_subplot(grid[0, 0]))
-    else:  # peak picking: no circle; the indicator around the mode instead
-        zoom = fig.add_subplot(grid[0, 0])
-        plots.plot_indicator(comp.fit, ax=zoom, table=False)
-        half = max(10 * comp.damping_ratio * comp.frequency_hz, 1.0)
-        zoom.set_xlim(comp.frequency_hz - half, comp.frequency_hz + half)
-        zoom.get_legend().remove()
-        zoom.set_title(f"mode {comp.selected + 1} ({comp.fit.method}): "
-                       f"{comp.frequency_hz:.4g} Hz", fontsize=9)
-    frf = comp.frf
-    if frf.points and np.all(np.isfinite(frf.output_coordinates)):
-        views = (fig.add_subplot(grid[0, 1]), fig.add_subplot(grid[0, 2]))
-        plots.plot_shape_views(comp.fit, comp.selected + 1, points=frf.points,
-                               output_points=frf.output_points, edges=frf.edges, axes=views)
-        for a in views:
-            a.set_title(f"mode {comp.selected + 1} shape, {a.get_title()}", fontsize=9)
-    return fig
-
-
-FIGURE_DPI = 110
-
-#: What the figure makers need imported (for :class:`OutputFolder`'s warm figure process).
-FIGURE_MODULES = ("pandas", "matplotlib.pyplot", "modalid.plots", "bikemodel.plots",
-                  "modalid.uncertainty_plots", "modalid.pipeline_report")
-
-
-# The figure makers as module-level functions that import their plotting module when
-# called: a partial of one is sent to a warm figure process, and the caller, which only
-# builds the partial, never imports matplotlib (0.5 s) itself.
-def _eigenvalue_figure(*args, **kwargs):
-    from bikemodel.plots import eigenvalue_figure
-
-    return eigenvalue_figure(*args, **kwargs)
-
-
-def _mode_shapes_figure(*args, **kwargs):
-    from bikemodel.plots import plot_mode_shapes
-
-    return plot_mode_shapes(*args, **kwargs)
-
-
-def _uncertainty_figure(*args, **kwargs):
-    from .uncertainty_plots import uncertainty_figure
-
-    return uncertainty_figure(*args, **kwargs)
-
-
-def _nominal_figures(result: PipelineResult) -> dict[str, Callable[[], Any]]:
-    """The figures of a run that need no uncertainty step: file name -> figure maker."""
-    c = result.compliance
-    title = (f"{result.definition.title}\nk_β = {c.k_beta:.0f} N·m/rad, "
-             f"c_β = {c.c_beta:.1f} N·m·s/rad, h_W = {c.h_W:.3f} m (identified)")
-    # partials of module-level functions, so that a warm figure process can be sent them
-    return {
-        "fork_fit.png": partial(_fit_figure, result.fork),
-        "wheel_fit.png": partial(_fit_figure, result.wheel),
-        "eigenvalues.png": partial(_eigenvalue_figure, result.sweep, result=result.stability,
-                                   title=title),
-        "mode_shapes.png": partial(_mode_shapes_figure, result.sweep,
-                                   result.definition.modes_speed),
-    }
-
-
 def _figures_markdown(result: PipelineResult) -> dict[str, str]:
-    """The report's figure keys and files: those of :func:`_nominal_figures`, and the
+    """The report's figure keys and files: those of
+    :func:`~modalid.pipeline_figures.nominal_figures`, and the
     uncertainty figure when there are intervals."""
-    names = list(_nominal_figures(result))
+    names = list(nominal_figures(result))
     if result.uncertainty is not None:
         names.append("uncertainty.png")
     return {name.removesuffix(".png"): name for name in names}
@@ -543,7 +457,7 @@ def write_outputs(result: PipelineResult, folder: str | os.PathLike, *,
     Each file is written atomically. Inputs are named relative to ``final`` (the folder
     the files will end up in, default ``folder``; see :func:`input_path`). The figures
     are drawn by ``workers`` (default: one at a time, in this process), and waited for
-    before returning; ``nominal_figures_done`` skips those :func:`start_nominal_figures`
+    before returning; ``nominal_figures_done`` skips those :meth:`OutputFolder.start_figures`
     already handed to ``workers``. Returns the paths written, in the order of
     :data:`OUTPUT_FILES`.
     """
@@ -553,12 +467,12 @@ def write_outputs(result: PipelineResult, folder: str | os.PathLike, *,
     named = Path(final) if final is not None else out
     workers = workers if workers is not None else FigureWorkers(parallel=False)
     if result.uncertainty is not None:
-        workers.submit(partial(_uncertainty_figure, result.uncertainty,
+        workers.submit(partial(pipeline_figures.uncertainty_figure, result.uncertainty,
                                title=result.definition.title),
-                       out / "uncertainty.png", dpi=FIGURE_DPI)
+                       out / "uncertainty.png", **FIGURE_SAVE)
     if not nominal_figures_done:
-        for name, make in _nominal_figures(result).items():
-            workers.submit(make, out / name, dpi=FIGURE_DPI)
+        for name, make in nominal_figures(result).items():
+            workers.submit(make, out / name, **FIGURE_SAVE)
     if result.uncertainty is not None:
         with atomic_write(out / "uncertainty_samples.csv", newline="") as fh:
             result.uncertainty.samples_frame().to_csv(fh, index_label="sample",
@@ -725,6 +639,11 @@ class OutputFolder:
     parallel : bool, optional
         Draw the figures in forked workers (default where that is safe, see
         :class:`~bikemodel.core.figures.FigureWorkers`); the files are the same either way.
+    workers : FigureWorkers, optional
+        Workers to draw with, e.g. started earlier so that their warm figure process is
+        ready sooner (the CLI starts them first thing); default new ones, with a warm
+        figure process (``warm=FIGURE_MODULES``). The folder ends them (``close`` after
+        the figures, ``cancel`` on failure). ``parallel`` is then ignored.
 
     Raises
     ------
@@ -732,16 +651,22 @@ class OutputFolder:
         ``out`` cannot be written; nothing of this run is left behind.
     """
 
-    def __init__(self, out: str | os.PathLike, *, parallel: bool | None = None):
+    def __init__(self, out: str | os.PathLike, *, parallel: bool | None = None,
+                 workers: FigureWorkers | None = None):
         from bikemodel.core.figures import FigureWorkers
 
         self.out = Path(out)
         # a warm figure process from the start: it imports matplotlib (and what the
         # figures' records need) on an idle core while the chain runs
-        self.workers = FigureWorkers(parallel=parallel, max_workers=8, warm=FIGURE_MODULES)
+        self.workers = workers if workers is not None else FigureWorkers(
+            parallel=parallel, max_workers=8, warm=FIGURE_MODULES)
         self._started: set[str] = set()
         self._nominal_started = False
-        remove_stale_runs(self.out)
+        try:
+            remove_stale_runs(self.out)
+        except BaseException:
+            self.workers.cancel()
+            raise
         # Build next to DIR (same file system, so the swap is one rename); os.mkdir
         # honours the umask, unlike tempfile.mkdtemp's private 0o700 folder.
         self.build = (self.out.absolute().parent
@@ -749,6 +674,7 @@ class OutputFolder:
         try:
             os.mkdir(self.build)
         except OSError as exc:
+            self.workers.cancel()
             raise InputFileError(f"--out {self.out}: cannot be written ({exc})") from None
 
     def __enter__(self) -> Self:
@@ -765,8 +691,8 @@ class OutputFolder:
 
         name = f"{comp.spec.role}_fit.png"
         with immediate_writes():
-            self.workers.submit(partial(_fit_figure, comp), self.build / name,
-                                dpi=FIGURE_DPI)
+            self.workers.submit(partial(pipeline_figures.fit_figure, comp), self.build / name,
+                                **FIGURE_SAVE)
         self._started.add(name)
 
     def start_figures(self, result: PipelineResult) -> None:
@@ -775,9 +701,9 @@ class OutputFolder:
         from bikemodel.core.fileio import immediate_writes
 
         with immediate_writes():
-            for name, make in _nominal_figures(result).items():
+            for name, make in nominal_figures(result).items():
                 if name not in self._started:
-                    self.workers.submit(make, self.build / name, dpi=FIGURE_DPI)
+                    self.workers.submit(make, self.build / name, **FIGURE_SAVE)
         self._nominal_started = True
 
     def write(self, result: PipelineResult) -> None:

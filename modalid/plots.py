@@ -312,11 +312,13 @@ def plot_shape(fit: ModalFit, mode: int, *, points: dict, output_points: tuple[s
         draw = lambda a, **kw: ax.plot(a[:, i], a[:, j], **kw)
         ax.set_aspect("equal", adjustable="datalim")
     lines = []
-    for a, b in edges:
-        if a in index and b in index:
-            seg = [index[a], index[b]]
-            lines += draw(xyz[seg], color="0.75", lw=1)
-            lines += draw(moved[seg], color="C0", lw=2)
+    ends = np.array([(index[a], index[b]) for a, b in edges if a in index and b in index],
+                    dtype=int).reshape(-1, 2)
+    if ends.size:   # every mesh line in one polyline, NaN between segments: 2 artists, not 2n
+        for at, style in ((xyz, {"color": "0.75", "lw": 1}), (moved, {"color": "C0", "lw": 2})):
+            poly = np.full((3 * len(ends), 3), np.nan)
+            poly[0::3], poly[1::3] = at[ends[:, 0]], at[ends[:, 1]]
+            lines += draw(poly, **style)
     lines += draw(xyz, ls="none", marker="o", ms=3, color="0.6")
     axis_names = ("x", "y", "z") if projection == "3d" else tuple(projection)
     if projection == "3d":   # true proportions, but never so flat that the ticks collide

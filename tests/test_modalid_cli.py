@@ -222,7 +222,8 @@ def test_plot_functions_return_what_they_drew():
     _, ax2 = plt.subplots()
     lines = plots.plot_shape(fit, 2, points=frf.points, output_points=frf.output_points,
                              edges=frf.edges, projection="xy", ax=ax2)
-    assert all(line.axes is ax2 for line in lines) and len(lines) == 6
+    # the undeformed and the deformed mesh lines (one polyline each), points, coloured points
+    assert all(line.axes is ax2 for line in lines) and len(lines) == 4
     moved = lines[-1].get_offsets()     # the deformed points, coloured by normal motion
     assert np.ptp(moved[:, 0]) > 0
     ind = plots.plot_indicator(fit)

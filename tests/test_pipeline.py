@@ -312,12 +312,14 @@ def test_failure_while_publishing_leaves_out_untouched(capsys, tmp_path):
 
 
 def test_a_figure_failing_in_its_worker_leaves_out_untouched(capsys, tmp_path, monkeypatch):
-    import modalid.pipeline_report as report
+    import modalid.pipeline_figures as figures
 
     def broken(comp):
         raise ZeroDivisionError(f"planted in the {comp.spec.role} figure")
 
-    monkeypatch.setattr(report, "_fit_figure", broken)  # forked workers inherit it
+    # a local function cannot be sent to the warm figure process: a worker forked from
+    # this process (which inherits the patch) draws it
+    monkeypatch.setattr(figures, "fit_figure", broken)
     out = tmp_path / "results"
     out.mkdir()
     (out / "notes.txt").write_text("mine")
