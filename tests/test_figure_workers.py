@@ -262,3 +262,29 @@ def test_warm_mode_survives_its_process_being_killed(tmp_path):
         assert (tmp_path / "a.png").is_file()
     workers.cancel()
     assert [p.name for p in tmp_path.iterdir()] in ([], ["a.png"])
+
+
+def _titled_figure(names):
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(3, 2))
+    ax.set_title(", ".join(f"{k}={v}" for k, v in names.items()))
+    return fig
+
+
+def test_read_only_mappings_go_to_the_warm_process(tmp_path):
+    # frozen records (the uncertainty result) hold MappingProxyType, which pickle cannot
+    # name: they are sent as their items and rebuilt
+    import pickle
+    from functools import partial
+    from types import MappingProxyType
+
+    from bikemodel.core.figures import _dumps
+
+    back = pickle.loads(_dumps({"m": MappingProxyType({"a": 1, "b": (2, 3)})}))["m"]
+    assert isinstance(back, MappingProxyType) and dict(back) == {"a": 1, "b": (2, 3)}
+    with FigureWorkers(parallel=True, warm=WARM) as workers:
+        workers.submit(partial(_titled_figure, MappingProxyType({"k": 2})),
+                       tmp_path / "m.png", dpi=50)
+        assert len(workers._jobs) == 1 and not workers._running   # sent, not forked here
+    assert (tmp_path / "m.png").is_file()

@@ -443,3 +443,23 @@ def test_json_definition_is_accepted(tmp_path):
     grid = d.speed_grid
     assert grid.size == 1001 and grid[0] == 0.0 and grid[-1] == 10.0
     assert_allclose(np.diff(grid), 0.01, rtol=1e-9)
+
+
+def test_every_figure_maker_can_be_sent_to_the_warm_figure_process():
+    # a maker that cannot be pickled is still drawn, by a worker forked from the caller,
+    # but that worker pays matplotlib's import (~0.5 s): every figure of a run must go
+    # to the warm process
+    import pickle
+    from functools import partial
+
+    from bikemodel.core.figures import _dumps
+    from modalid import pipeline_figures
+    from modalid.pipeline import run_pipeline
+
+    result = run_pipeline()
+    assert result.uncertainty is not None
+    makers = [*pipeline_figures.nominal_figures(result).values(),
+              partial(pipeline_figures.uncertainty_figure, result.uncertainty, title="t")]
+    for make in makers:
+        back = pickle.loads(_dumps(make))
+        assert back.func is make.func and len(back.args) == len(make.args)

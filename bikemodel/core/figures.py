@@ -376,12 +376,18 @@ _RESULT = struct.Struct("<IiI")    # job id, exit code, length of the report
 _POLL = 0.005                      # s between looks at running children
 
 
+def _mapping_proxy(items: dict) -> MappingProxyType:
+    """Rebuild a read-only mapping view (see :func:`_dumps`)."""
+    return MappingProxyType(items)
+
+
 def _dumps(obj: Any) -> bytes:
-    """Pickle ``obj``; read-only mapping views (frozen records use them) as plain dicts."""
+    """Pickle ``obj``; read-only mapping views (frozen records use them) are sent as their
+    items and rebuilt by :func:`_mapping_proxy` (pickle cannot name their type)."""
     buf = io.BytesIO()
     pickler = pickle.Pickler(buf, protocol=pickle.HIGHEST_PROTOCOL)
     pickler.dispatch_table = copyreg.dispatch_table.copy()
-    pickler.dispatch_table[MappingProxyType] = lambda m: (MappingProxyType, (dict(m),))
+    pickler.dispatch_table[MappingProxyType] = lambda m: (_mapping_proxy, (dict(m),))
     pickler.dump(obj)
     return buf.getvalue()
 
