@@ -244,6 +244,36 @@ def eigenvalue_figure(
     return fig
 
 
+def _vector_frame(ax: Axes, rim: float = 1.15) -> None:
+    """Draw the frame of a vector diagram on plain axes: circles of amplitude 0.5 and 1
+    (labelled), a rim, and spokes every 45 degrees (labelled), as a polar plot shows them.
+
+    Plain axes without ticks, not a :class:`~matplotlib.projections.polar.PolarAxes`,
+    which costs twice as much to draw (its theta and r axes are full tick machinery).
+    Arrows then go to ``(amp cos(phase), amp sin(phase))`` in data coordinates.
+    """
+    t = np.linspace(0.0, 2 * np.pi, 181)
+    grid = {"color": "0.72", "lw": 0.8, "zorder": 0}
+    for r in (0.5, 1.0):
+        ax.plot(r * np.cos(t), r * np.sin(t), **grid)
+        a = np.radians(112.5)
+        ax.text(r * np.cos(a), r * np.sin(a), f"{r:g}", fontsize=8, ha="center",
+                va="center", bbox={"fc": "white", "ec": "none", "pad": 0.5})
+    ax.plot(rim * np.cos(t), rim * np.sin(t), color="k", lw=1.0, zorder=0)
+    for deg in range(0, 360, 45):
+        a = np.radians(deg)
+        ax.plot([0, rim * np.cos(a)], [0, rim * np.sin(a)], **grid)
+        ax.text(1.33 * np.cos(a), 1.3 * np.sin(a), f"{deg}°", fontsize=8, ha="center",
+                va="center")
+    ax.set_aspect("equal")
+    ax.set_xlim(-1.5, 1.5)
+    ax.set_ylim(-1.42, 1.42)
+    ax.set_xticks([])
+    ax.set_yticks([])
+    for spine in ax.spines.values():
+        spine.set_visible(False)
+
+
 def plot_mode_shapes(
     sweep: EigenSweep, speed: float, *, fig: Figure | None = None
 ) -> Figure:
@@ -292,7 +322,8 @@ def plot_mode_shapes(
     coord_short = {"phi": r"$\varphi$", "delta": r"$\delta$", "beta": r"$\beta$"}
     coord_colours = ("tab:blue", "tab:orange", "tab:green")
     for k, j in enumerate(keep):
-        ax = fig.add_subplot(n_rows, n_cols, k + 1, projection="polar")
+        ax = fig.add_subplot(n_rows, n_cols, k + 1)
+        _vector_frame(ax)
         vec = sweep.eigenvectors[i, :n, j]
         ref = vec[np.abs(vec).argmax()]
         rel = vec / ref
@@ -303,7 +334,7 @@ def plot_mode_shapes(
             if amp < 0.005:  # no arrow and no phase for a coordinate that does not move
                 rows.append(f"{name} 0")
                 continue
-            ax.annotate("", xy=(ph, amp), xytext=(0, 0),
+            ax.annotate("", xy=(amp * np.cos(ph), amp * np.sin(ph)), xytext=(0, 0),
                         arrowprops={"arrowstyle": "-|>", "color": coord_colours[c], "lw": 2,
                                     "shrinkA": 0, "shrinkB": 0})
             rows.append(f"{name} {amp:.2f} ∠{np.degrees(ph):+.0f}°")
@@ -314,12 +345,7 @@ def plot_mode_shapes(
         else:
             what = f"λ = {lam.real:.2f} 1/s\n(real root)"
         ax.set_title(f"{sweep.labels[j]}\n{what}", fontsize=10)
-        ax.set_rmax(1.15)
-        ax.set_rticks([0.5, 1.0])
-        ax.set_rlabel_position(112.5)
-        ax.set_thetagrids(range(0, 360, 45))
-        ax.tick_params(labelsize=8)
-        ax.set_xlabel("   ".join(rows), fontsize=9, labelpad=8)
+        ax.set_xlabel("   ".join(rows), fontsize=9, labelpad=2)
     handles = [Line2D([], [], color=coord_colours[c], lw=2.5,
                       label=coord_names[sweep.coordinates[c]]) for c in range(n)]
     if own:
