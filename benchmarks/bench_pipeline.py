@@ -5,9 +5,10 @@ Run ``python benchmarks/bench_pipeline.py``. It prints
 (a) the wall time of the console command ``modalid pipeline --out DIR`` in a fresh
     process (imports, the whole chain, the figures drawn by the warm figure process's
     children as soon as their results exist, the report), with ``--no-uncertainty`` and
-    with the default 200 resamples, best of five each, the packages byte-compiled first
-    as an installed wheel is (:func:`pipeline_console.compile_packages`), with the load
-    average and a pure-Python loop's time to say how fast the machine ran;
+    with the default 200 resamples, best and median of ten and five runs, the packages
+    byte-compiled first as an installed wheel is (:func:`pipeline_console.compile_packages`),
+    with the load average and a pure-Python loop's time to say how fast the machine ran
+    (the same runs take 30-50 % longer at times on the project's virtual machines);
 (b) the steps of :func:`modalid.pipeline.run_pipeline` in-process (as recorded in
     ``PipelineResult.timings``), best of three;
 (c) writing the outputs of one result with the figures drawn one after the other and by
@@ -21,7 +22,7 @@ import tempfile
 import time
 
 import matplotlib
-from pipeline_console import compile_packages, console_time, python_speed
+from pipeline_console import compile_packages, console_times, python_speed
 
 from modalid.pipeline import run_pipeline
 from modalid.pipeline_report import write_output_folder
@@ -33,10 +34,11 @@ def main() -> None:
           f"{os.getloadavg()[0]:.1f}")
     compile_packages()
     loop = python_speed()
-    off, on = console_time("--no-uncertainty", repeat=5), console_time(repeat=5)
-    print(f"(a) modalid pipeline, fresh process: {off:.2f} s with --no-uncertainty, "
-          f"{on:.2f} s with the uncertainty step (200 resamples), best of 5; "
-          f"reference loop {loop:.3f} s (0.29 s on a fast day)")
+    off, on = console_times("--no-uncertainty", repeat=10), console_times(repeat=5)
+    print(f"(a) modalid pipeline, fresh process: --no-uncertainty best {off[0]:.2f} s, "
+          f"median {off[len(off) // 2]:.2f} s of {len(off)}; with the uncertainty step "
+          f"(200 resamples) best {on[0]:.2f} s, median {on[len(on) // 2]:.2f} s of {len(on)}; "
+          f"reference loop {loop:.3f} s")
     steps: dict[str, float] = {}
     write = {True: float("inf"), False: float("inf")}
     for _ in range(3):

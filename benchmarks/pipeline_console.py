@@ -38,15 +38,20 @@ def python_speed() -> float:
     return time.perf_counter() - t0
 
 
-def console_time(*options: str, repeat: int = 3) -> float:
-    """Best wall time [s] of ``modalid pipeline OPTIONS --out TMP`` over ``repeat`` runs."""
+def console_times(*options: str, repeat: int = 3) -> list[float]:
+    """Wall times [s] of ``repeat`` runs of ``modalid pipeline OPTIONS --out TMP``, sorted."""
     script = Path(sys.executable).parent / "modalid"
     cmd = [str(script) if script.exists() else shutil.which("modalid"), "pipeline", *options]
-    best = float("inf")
+    times = []
     for _ in range(repeat):
         with tempfile.TemporaryDirectory() as tmp:
             t0 = time.perf_counter()
             subprocess.run([*cmd, "--out", os.path.join(tmp, "out")], check=True,
                            capture_output=True)
-            best = min(best, time.perf_counter() - t0)
-    return best
+            times.append(time.perf_counter() - t0)
+    return sorted(times)
+
+
+def console_time(*options: str, repeat: int = 3) -> float:
+    """Best wall time [s] of ``modalid pipeline OPTIONS --out TMP`` over ``repeat`` runs."""
+    return console_times(*options, repeat=repeat)[0]

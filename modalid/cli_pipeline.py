@@ -31,25 +31,14 @@ __all__ = ["register"]
 
 
 def _run(args: argparse.Namespace) -> int:
+    import pandas  # noqa: F401 - the run needs it: imported before the figure process forks
+
     from bikemodel.core.cli import files_backend
     from bikemodel.core.figures import FigureWorkers
 
-    from .pipeline_figures import FIGURE_MODULES
-
-    files_backend()  # a command draws into files; only entry points choose a backend
-    # First thing, the warm figure process: it imports matplotlib on the idle core while
-    # this process reads the definition and the tests (OutputFolder ends it).
-    workers = FigureWorkers(max_workers=8, warm=FIGURE_MODULES)
-    try:
-        return _pipeline(args, workers)
-    except BaseException:
-        workers.cancel()
-        raise
-
-
-def _pipeline(args: argparse.Namespace, workers) -> int:
     from .pipeline import run_pipeline
     from .pipeline_definition import load_definition
+    from .pipeline_figures import FIGURE_MODULES
     from .pipeline_report import (
         OutputFolder,
         _cwd_relative,
@@ -60,54 +49,62 @@ def _pipeline(args: argparse.Namespace, workers) -> int:
     from .pipeline_uncertainty import format_interval
 
     t0 = time.perf_counter()
+    files_backend()  # a command draws into files; only entry points choose a backend
+    # The warm figure process, before anything is read: it inherits the modules imported
+    # so far (numpy, pandas, the chain and its records) and imports matplotlib on the idle
+    # core while this process reads the definition and the tests (OutputFolder ends it).
+    workers = FigureWorkers(max_workers=8, warm=FIGURE_MODULES)
+    try:
+        def say(msg: str) -> None:
+            print(f"modalid pipeline: {msg}", file=sys.stderr, flush=True)
 
-    def say(msg: str) -> None:
-        print(f"modalid pipeline: {msg}", file=sys.stderr, flush=True)
-
-    out = Path(args.out)
-    check_output_folder(out)
-    definition = load_definition(args.dataset)
-    check_output_folder(out, [Path(definition.source), definition.fork.test_path,
-                              definition.wheel.test_path, definition.stiffness_path,
-                              *([definition.parameters_path] if definition.parameters_path
-                                else [])])
-    say(f"definition {_cwd_relative(definition.source)}")
-    settings = definition.uncertainty
-    if args.no_uncertainty:
-        settings = replace(settings, enabled=False)
-    elif args.resamples is not None:
-        if args.resamples < 2:
-            raise UsageError(f"--resamples {args.resamples}: must be at least 2")
-        settings = replace(settings, enabled=True, resamples=args.resamples)
-    with OutputFolder(out, workers=workers) as folder:
-        # the figures are drawn by worker processes as soon as their results exist: the
-        # fork's fit during the wheel's, the others during the uncertainty step
-        result = run_pipeline(definition, progress=say, uncertainty=settings,
-                              strict=True if args.strict else None,
-                              on_nominal=folder.start_figures,
-                              on_identified=folder.start_component_figure)
-        for w in result.warnings:
-            say(f"warning: {w}")
-        say("writing the report and figures")
-        folder.write(result)
-    s = result.stability
-    print(f"fork lateral mode {result.fork.frequency_hz:.4f} Hz, wheel diametric mode "
-          f"{result.wheel.frequency_hz:.4f} Hz")
-    c = result.compliance
-    print(f"k_beta = {c.k_beta:.1f} N m/rad, c_beta = {c.c_beta:.2f} N m s/rad, "
-          f"h_W = {c.h_W:.4f} m")
-    u = result.uncertainty
-    if u is not None and {"weave_speed", "capsize_speed"} <= set(u.intervals):
-        w, c = u.intervals["weave_speed"], u.intervals["capsize_speed"]
-        print(f"weave speed {format_interval(w.value, w.half_width, 'm/s')}, capsize speed "
-              f"{format_interval(c.value, c.half_width, 'm/s')} (95 %, {u.resamples} "
-              "resamples)")
-    else:
-        print(f"weave speed {_g(s.weave_speed, '.4f')} m/s, capsize speed "
-              f"{_g(s.capsize_speed, '.4f')} m/s")
-    print(f"wrote {out / 'report.md'} and {len(output_files(result)) - 1} other files "
-          f"({time.perf_counter() - t0:.1f} s)")
-    return 0
+        out = Path(args.out)
+        check_output_folder(out)
+        definition = load_definition(args.dataset)
+        check_output_folder(out, [Path(definition.source), definition.fork.test_path,
+                                  definition.wheel.test_path, definition.stiffness_path,
+                                  *([definition.parameters_path] if definition.parameters_path
+                                    else [])])
+        say(f"definition {_cwd_relative(definition.source)}")
+        settings = definition.uncertainty
+        if args.no_uncertainty:
+            settings = replace(settings, enabled=False)
+        elif args.resamples is not None:
+            if args.resamples < 2:
+                raise UsageError(f"--resamples {args.resamples}: must be at least 2")
+            settings = replace(settings, enabled=True, resamples=args.resamples)
+        with OutputFolder(out, workers=workers) as folder:
+            # the figures are drawn by worker processes as soon as their results exist: the
+            # fork's fit during the wheel's, the others during the uncertainty step
+            result = run_pipeline(definition, progress=say, uncertainty=settings,
+                                  strict=True if args.strict else None,
+                                  on_nominal=folder.start_figures,
+                                  on_identified=folder.start_component_figure)
+            for w in result.warnings:
+                say(f"warning: {w}")
+            say("writing the report and figures")
+            folder.write(result)
+        s = result.stability
+        print(f"fork lateral mode {result.fork.frequency_hz:.4f} Hz, wheel diametric mode "
+              f"{result.wheel.frequency_hz:.4f} Hz")
+        c = result.compliance
+        print(f"k_beta = {c.k_beta:.1f} N m/rad, c_beta = {c.c_beta:.2f} N m s/rad, "
+              f"h_W = {c.h_W:.4f} m")
+        u = result.uncertainty
+        if u is not None and {"weave_speed", "capsize_speed"} <= set(u.intervals):
+            w, c = u.intervals["weave_speed"], u.intervals["capsize_speed"]
+            print(f"weave speed {format_interval(w.value, w.half_width, 'm/s')}, capsize speed "
+                  f"{format_interval(c.value, c.half_width, 'm/s')} (95 %, {u.resamples} "
+                  "resamples)")
+        else:
+            print(f"weave speed {_g(s.weave_speed, '.4f')} m/s, capsize speed "
+                  f"{_g(s.capsize_speed, '.4f')} m/s")
+        print(f"wrote {out / 'report.md'} and {len(output_files(result)) - 1} other files "
+              f"({time.perf_counter() - t0:.1f} s)")
+        return 0
+    except BaseException:
+        workers.cancel()
+        raise
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:

@@ -448,19 +448,18 @@ def _zygote_main(job_r: int, res_w: int, warm: Sequence[str], limit: int) -> Non
 
 
 def _warm_up() -> None:
-    """Draw one small throw-away figure, so that every child inherits the caches it
-    fills (fonts found and loaded, the mathtext parser, text metrics): ~0.1 s a figure."""
+    """Draw one small throw-away figure (when no job is waiting yet), so that every child
+    inherits the caches it fills: the fonts found and loaded, the mathtext parser, a log
+    axis's tick machinery (~0.1 s a figure)."""
     import matplotlib.pyplot as plt
 
-    fig = plt.figure(figsize=(4, 2))
-    ax = fig.add_subplot(1, 2, 1)
+    fig = plt.figure(figsize=(2, 1.5))
+    ax = fig.add_subplot()
     ax.semilogy([1.0, 2.0], [1.0, 10.0], label=r"$\varphi$ $v_w$")
     ax.set_title("ζ λ β ∠ ± – ·", fontsize=9)
     ax.text(0.5, 0.5, "mode f [Hz]", family="monospace", fontsize=8)
     ax.legend(fontsize=8)
-    fig.add_subplot(1, 2, 2, projection="polar").set_title("0°", fontsize=10)
-    fig.suptitle("Mode shapes", fontsize=12)
-    fig.savefig(io.BytesIO(), format="png", dpi=40)
+    fig.savefig(io.BytesIO(), format="png", dpi=30)
     plt.close(fig)
 
 
@@ -472,8 +471,9 @@ def _serve(job_r: int, res_w: int, warm: Sequence[str], limit: int,
     for name in warm:
         with contextlib.suppress(Exception):  # a failure shows again, in the job
             importlib.import_module(name)
-    with contextlib.suppress(Exception):
-        _warm_up()
+    if not select.select([job_r], [], [], 0)[0]:   # idle: worth a throw-away figure
+        with contextlib.suppress(Exception):
+            _warm_up()
     gc.freeze()   # the warm heap: the children's collections never walk (copy) it
     me = os.getpid()
     queue: deque[tuple[int, str]] = deque()
