@@ -72,6 +72,7 @@ from bikemodel.stability import analyse_designs
 from .bootstrap import ModeSamples
 from .stiffness import StaticFit, StaticTest
 from .stiffness_config import TOLERABLE, ModeChoice, StiffnessConfig, StiffnessReport, compute
+from .student import t_quantile
 
 #: Bootstrap resamples of the uncertainty step when the definition names none.
 DEFAULT_RESAMPLES = 200
@@ -520,13 +521,12 @@ def _chain_values(report: StiffnessReport) -> dict[str, float]:
 # Intervals and budgets
 # ---------------------------------------------------------------------------------------
 def _interval(key: str, value: float, samples: np.ndarray, dof: float) -> Interval:
-    from scipy import special  # t and normal quantiles (scipy.stats costs ~1 s to import)
-
     label, unit = OUTPUTS[key]
     good = samples[np.isfinite(samples)]
     sd = float(np.std(good, ddof=1)) if good.size > 1 else math.nan
-    k = float(special.stdtrit(dof, 0.5 + CONFIDENCE / 2)) if math.isfinite(dof) else float(
-        special.ndtri(0.5 + CONFIDENCE / 2))
+    # Student's t for the degrees of freedom (the normal quantile when infinite); none
+    # for a nan (no scatter) or non-positive count, as scipy.special.stdtrit gave
+    k = t_quantile(0.5 + CONFIDENCE / 2, dof) if dof > 0 else math.nan
     lo, hi = (np.percentile(good, [100 * (1 - CONFIDENCE) / 2, 100 * (1 + CONFIDENCE) / 2])
               if good.size else (math.nan, math.nan))
     return Interval(key, label, unit, float(value), sd, float(dof), k, value - k * sd,
