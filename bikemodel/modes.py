@@ -155,13 +155,20 @@ def min_cost_assignment(cost: np.ndarray) -> np.ndarray:
 
     Notes
     -----
-    A bicycle has at most 6 roots (4 for the Whipple model), so every one of the
-    ``m! <= 720`` assignments is summed and the cheapest taken: exact, and about 20
-    microseconds, against 0.6 s for importing :func:`scipy.optimize.linear_sum_assignment`
-    (used for ``m > 8``; a test checks both give the same assignment).
+    When every row's cheapest column differs, that choice is optimal (its cost is the
+    sum of the row minima, a lower bound). Otherwise: a bicycle has at most 6 roots (4
+    for the Whipple model), so every one of the ``m! <= 720`` assignments is summed and
+    the cheapest taken: exact, and about 20 microseconds, against 0.6 s for importing
+    :func:`scipy.optimize.linear_sum_assignment` (used for ``m > 8``; a test checks both
+    give the same assignment).
     """
     c = np.asarray(cost, dtype=float)
     m = c.shape[0]
+    nearest = np.argmin(c, axis=1)
+    if np.unique(nearest).size == m:
+        # every row's cheapest column is its own: no assignment costs less than the sum
+        # of the row minima, so this one is optimal (the usual case along a sweep)
+        return nearest
     if m > 8:
         from scipy.optimize import linear_sum_assignment
 

@@ -107,3 +107,13 @@ def test_min_cost_assignment_equals_scipy(m):
     perm = rng.permutation(m)
     np.testing.assert_array_equal(min_cost_assignment(1.0 - np.eye(m)[:, perm]),
                                   np.argsort(perm))
+
+
+def test_min_cost_assignment_when_rows_share_their_cheapest_column():
+    from bikemodel.modes import min_cost_assignment
+
+    # rows 0 and 1 both prefer column 0: the greedy choice is not an assignment
+    cost = np.array([[0.0, 1.0, 5.0],
+                     [0.1, 3.0, 5.0],
+                     [5.0, 5.0, 0.0]])
+    np.testing.assert_array_equal(min_cost_assignment(cost), [1, 0, 2])   # 1 + 0.1 + 0
