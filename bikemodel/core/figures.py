@@ -289,13 +289,17 @@ class FigureWorkers:
             return
         job, code, report = got
         target, publish, _ = self._jobs.pop(job)
+        self._finish(target, publish, code, report or b"T")
+
+    def _finish(self, target: Path, publish, code: int, report: bytes) -> None:
+        """Publish the figure a worker drew, or record why it failed."""
         if code == 0:
             try:
                 publish.__exit__(None, None, None)
             except BaseException as exc:  # noqa: BLE001 - e.g. the rename failed
                 self._failed.append(exc)
         else:
-            self._failed.append(_failure(target, report or b"T", code))
+            self._failed.append(_failure(target, report, code))
             _discard(publish)
 
     def close(self) -> None:
@@ -314,15 +318,7 @@ class FigureWorkers:
             read_end, target, publish = self._running.pop(pid)
             with os.fdopen(read_end, "rb") as fh:
                 report = fh.read()
-            code = os.waitstatus_to_exitcode(status)
-            if code == 0:
-                try:
-                    publish.__exit__(None, None, None)
-                except BaseException as exc:  # noqa: BLE001 - e.g. the rename failed
-                    self._failed.append(exc)
-            else:
-                self._failed.append(_failure(target, report, code))
-                _discard(publish)
+            self._finish(target, publish, os.waitstatus_to_exitcode(status), report)
             if block:
                 return
 
