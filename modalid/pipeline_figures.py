@@ -11,6 +11,7 @@ builds the makers never imports matplotlib. This module itself imports only nump
 
 from __future__ import annotations
 
+import textwrap
 from collections.abc import Callable
 from functools import partial
 from typing import TYPE_CHECKING, Any
@@ -22,6 +23,28 @@ if TYPE_CHECKING:
 
 __all__ = ["FIGURE_DPI", "FIGURE_MODULES", "FIGURE_SAVE", "fit_figure", "nominal_figures",
            "uncertainty_figure"]
+
+def _fit_right_column(ax) -> None:
+    """Narrow ``ax`` so that the legend and the table right of it fit in the figure.
+
+    The fixed margins suit the bundled tests; a test's own labels (reference names, a
+    mode's name) can be longer. Only those two artists are measured, not the whole
+    figure, as a layout engine would.
+    """
+    fig = ax.figure
+    renderer = fig.canvas.get_renderer()
+    side = [t for t in ax.texts if t.get_transform() == ax.transAxes
+            and t.get_position()[0] >= 1.0]
+    if ax.get_legend() is not None:
+        side.append(ax.get_legend())
+    need = max((a.get_window_extent(renderer).width for a in side), default=0.0) / fig.dpi
+    pos = ax.get_position()
+    # the column starts 2 % of the axes' width right of them and must end 0.15 in short
+    # of the figure's edge: x1 + 0.02 (x1 - x0) + need <= 1 - 0.15 in
+    right = (1.0 - (need + 0.15) / fig.get_figwidth() + 0.02 * pos.x0) / 1.02
+    if right < pos.x1:
+        ax.set_position([pos.x0, pos.y0, max(right, pos.x0 + 0.4) - pos.x0, pos.height])
+
 
 def fit_figure(comp: ComponentResult):
     """Indicator with the chosen mode marked, its circle fit and its shape in two views."""
@@ -45,8 +68,16 @@ def fit_figure(comp: ComponentResult):
         ax.axvline(sel.near_hz, color="C2", ls=":", label=f"{comp.spec.mode_name} mode\n"
                    f"expected near {sel.near_hz:g} Hz")
     ax.legend(loc="lower left", bbox_to_anchor=(1.02, 0.0), fontsize=8, frameon=False)
-    ax.set_title(f"{comp.test_name}: mode indicator; mode {comp.selected + 1} is the "
-                 f"{comp.spec.mode_name} mode ({sel.describe()})", fontsize=10)
+    _fit_right_column(ax)
+    title = (f"{comp.test_name}: mode indicator; mode {comp.selected + 1} is the "
+             f"{comp.spec.mode_name} mode ({sel.describe()})")
+    pos = ax.get_position()
+    title = textwrap.fill(title, width=max(int(pos.width * fig.get_figwidth() * 72.0
+                                               / (0.56 * 10)), 40))
+    extra = title.count("\n") * 0.17 / fig.get_figheight()   # each further 10-pt line
+    if extra:
+        ax.set_position([pos.x0, pos.y0, pos.width, pos.height - extra])
+    ax.set_title(title, fontsize=10)
     circle = next((c for c in comp.fit.circles if c.mode == comp.selected + 1), None)
     if circle is not None:
         plots.plot_circle(circle, ax=fig.add_subplot(grid[0, 0]))

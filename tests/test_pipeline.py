@@ -463,3 +463,34 @@ def test_every_figure_maker_can_be_sent_to_the_warm_figure_process():
     for make in makers:
         back = pickle.loads(_dumps(make))
         assert back.func is make.func and len(back.args) == len(make.args)
+
+
+def test_fit_figure_makes_room_for_long_reference_and_mode_names():
+    # fixed margins suit the bundled tests; a lab's own names must still fit: the legend
+    # and the table right of the indicator, and the title (wrapped) stay inside the figure
+    import dataclasses
+
+    import matplotlib.pyplot as plt
+    from figure_checks import inside_figure, overlaps
+
+    from modalid import pipeline_figures
+    from modalid.pipeline import run_pipeline
+    from modalid.pipeline_definition import load_definition
+
+    d = load_definition(None)
+    result = run_pipeline(d, uncertainty=dataclasses.replace(d.uncertainty, enabled=False))
+    comp = result.fork
+    long_refs = ("left-dropout-triaxial-accelerometer-hammer+y",
+                 "right-dropout-triaxial-accelerometer-hammer+x")
+    comp = dataclasses.replace(
+        comp, test_name="steel fork, 2026-12-17, second mounting, clamp torque 40 N m",
+        fit=dataclasses.replace(comp.fit, input_labels=long_refs),
+        spec=dataclasses.replace(comp.spec, mode_name="first lateral bending"))
+    for c in (result.fork, comp):
+        fig = pipeline_figures.fit_figure(c)
+        top = fig.axes[0]
+        table = [t for t in top.texts if t.get_transform() == top.transAxes]
+        side = [top.get_legend(), *table]
+        assert not inside_figure(fig, [*side, top.title]), c.test_name
+        assert not overlaps(fig, side)
+        plt.close(fig)
