@@ -122,6 +122,8 @@ def find_mode_peaks(frequency_hz: np.ndarray, indicator: np.ndarray, *,
     df = float(np.mean(np.diff(f)))
     cand: list[tuple[float, int]] = []
     for c in curves:
+        # finite dB whatever the curve holds (an overflowed |H|^2 is inf)
+        c = np.nan_to_num(c, nan=0.0, posinf=np.finfo(float).max, neginf=0.0)
         db = 20 * np.log10(np.maximum(c, np.finfo(float).tiny))
         idx, prominences = prominent_peaks(db, min_prominence_db)
         cand += [(float(pr), int(k)) for k, pr in zip(idx, prominences, strict=True)]
