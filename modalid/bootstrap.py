@@ -330,6 +330,7 @@ def circle_fit_batch(frequency_hz: np.ndarray, Y: np.ndarray) -> tuple[np.ndarra
     with np.errstate(divide="ignore", invalid="ignore"):
         zetas = np.where(pair, num / np.where(pair, den, 1.0), 0.0)
         zeta = zetas.sum(axis=(1, 2)) / pair.sum(axis=(1, 2))
+    ok &= zeta > 0            # as circle_fit: a non-positive damping is no fit
     f = np.where(ok, wn / (2 * np.pi), np.nan)
     return f, np.where(ok, zeta, np.nan)
 

@@ -215,8 +215,9 @@ def circle_fit(frequency_hz: np.ndarray, Y: np.ndarray, peak_index: int | None =
     Raises
     ------
     FitError
-        Peak on the edge of the data, too few points around it, a degenerate circle, or
-        angles that do not sweep through the resonance.
+        Peak on the edge of the data, too few points around it, a degenerate circle,
+        angles that do not sweep through the resonance, or a mean damping from the pairs
+        of points that is not positive.
     """
     f = np.asarray(frequency_hz, dtype=float)
     Y = np.asarray(Y, dtype=complex)
@@ -264,6 +265,9 @@ def circle_fit(frequency_hz: np.ndarray, Y: np.ndarray, peak_index: int | None =
     wb, tb = w[below][None, :], np.tan(-dth[below] / 2)[None, :]
     zetas = ((wa**2 - wb**2) / (2 * wn * (wa * ta + wb * tb))).ravel()
     zeta = float(np.mean(zetas))
+    if not zeta > 0:   # a damping ratio must be positive: the points are not one mode's
+        raise FitError(f"the circle near {wn / 2 / np.pi:g} Hz gives a damping ratio of "
+                       f"{zeta:.2g} from its pairs of points (noise or a neighbouring mode)")
     scatter = float(np.std(zetas) / zeta) if zetas.size > 1 else 0.0
     if flip:  # back to the data's own convention (its residue is the conjugate)
         theta_n = -theta_n

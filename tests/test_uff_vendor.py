@@ -301,3 +301,24 @@ def test_a_fit_that_cannot_be_done_names_the_file(capsys):
         assert main(["fit", str(path), "--method", method]) == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and err[0].startswith(f"modalid: error: {path}: "), err
+
+
+@pytest.mark.parametrize("method", ["circle", "peak", "lscf"])
+def test_measured_frfs_never_give_a_non_positive_damping(method):
+    # On the measured FRFs of other systems every reported damping ratio is positive.
+    # The circle fit of UFFFiles.jl's 52.26 Hz peak gave the pairwise mean -2.4e-5 and
+    # was reported "ok" until the circle fit refused a non-positive damping: that peak
+    # now falls to the local single-mode fit, which leaves its damping undetermined, so
+    # it is skipped with a warning.
+    import warnings
+
+    from modalid.fit import fit_modes
+
+    for name in ("uffjl_frf_58b.ufb", "readuff_dam_frf.unv"):
+        frf = uff.load_uff_frf(DATA / name)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            fit = fit_modes(frf, method=method)
+        assert fit.n_modes >= 2 and np.all(fit.damping_ratio > 0), (name, method)
+        if method == "circle" and name.startswith("uffjl"):
+            assert not np.any(np.abs(fit.frequency_hz - 52.26) < 0.1)
