@@ -7,8 +7,10 @@ Run ``python benchmarks/bench_pipeline.py``. It prints
     children as soon as their results exist, the report), with ``--no-uncertainty`` and
     with the default 200 resamples, best and median of ten and five runs, the packages
     byte-compiled first as an installed wheel is (:func:`pipeline_console.compile_packages`),
-    with the load average and a pure-Python loop's time to say how fast the machine ran
-    (the same runs take 30-50 % longer at times on the project's virtual machines);
+    with the load average, a pure-Python loop's time and the time to fault in 200 MB of
+    fresh pages, to say how fast the machine ran (the same runs take 30-70 % longer at
+    times on the project's virtual machines, and it is the page faults, which imports,
+    forks and allocations all pay, that vary: the loop hardly does);
 (b) the steps of :func:`modalid.pipeline.run_pipeline` in-process (as recorded in
     ``PipelineResult.timings``), best of three;
 (c) writing the outputs of one result with the figures drawn one after the other and by
@@ -22,7 +24,7 @@ import tempfile
 import time
 
 import matplotlib
-from pipeline_console import compile_packages, console_times, python_speed
+from pipeline_console import compile_packages, console_times, memory_speed, python_speed
 
 from modalid.pipeline import run_pipeline
 from modalid.pipeline_report import write_output_folder
@@ -33,12 +35,12 @@ def main() -> None:
     print(f"CPUs available: {len(os.sched_getaffinity(0))}; load average "
           f"{os.getloadavg()[0]:.1f}")
     compile_packages()
-    loop = python_speed()
+    loop, memory = python_speed(), memory_speed()
     off, on = console_times("--no-uncertainty", repeat=10), console_times(repeat=5)
     print(f"(a) modalid pipeline, fresh process: --no-uncertainty best {off[0]:.2f} s, "
           f"median {off[len(off) // 2]:.2f} s of {len(off)}; with the uncertainty step "
           f"(200 resamples) best {on[0]:.2f} s, median {on[len(on) // 2]:.2f} s of {len(on)}; "
-          f"reference loop {loop:.3f} s")
+          f"reference loop {loop:.3f} s, 200 MB of fresh pages {memory:.3f} s")
     steps: dict[str, float] = {}
     write = {True: float("inf"), False: float("inf")}
     for _ in range(3):

@@ -29,13 +29,32 @@ def compile_packages() -> None:
 
 
 def python_speed() -> float:
-    """Seconds for a fixed pure-Python loop: the same machine runs 30-50 % slower at
-    times, so the console timings are printed beside this."""
+    """Seconds for a fixed pure-Python loop (in cache: it does not see the slow spells of
+    memory that the pipeline suffers, see :func:`memory_speed`)."""
     t0 = time.perf_counter()
     s = 0
     for i in range(3_000_000):
         s += i
     return time.perf_counter() - t0
+
+
+def memory_speed() -> float:
+    """Seconds to allocate and fill 200 MB: fresh pages, each a page fault, which on the
+    project's virtual machines costs anywhere from 0.1 to 0.5 s here. Imports, forks and
+    the figures' allocations pay the same faults, so the pipeline's time follows this far
+    more than :func:`python_speed`."""
+    import mmap
+
+    import numpy as np
+
+    t0 = time.perf_counter()
+    m = mmap.mmap(-1, 200 * 2**20)        # anonymous: fresh pages, returned on close
+    a = np.frombuffer(m, dtype=np.uint8)
+    a[::4096] = 1                          # one write a page
+    t = time.perf_counter() - t0
+    del a
+    m.close()
+    return t
 
 
 def console_times(*options: str, repeat: int = 3) -> list[float]:
