@@ -408,12 +408,11 @@ class SobolStudy:
         if isinstance(self.v_extend, bool) or not isinstance(self.v_extend, (int, float)) \
                 or not math.isfinite(self.v_extend):
             raise ParameterError(f"v_extend must be a finite number, not {self.v_extend!r}")
-        from .stability import MAX_SPEED
+        from .stability import beyond_any_bicycle
 
         for key in ("v_max", "v_extend"):
-            if getattr(self, key) > MAX_SPEED:
-                raise ParameterError(f"{key} = {getattr(self, key):g} m/s is beyond any "
-                                     f"bicycle (at most {MAX_SPEED:g} m/s)")
+            if (msg := beyond_any_bicycle(key, getattr(self, key))) is not None:
+                raise ParameterError(msg)
         if not 0 < self.conf_level < 1:
             raise ParameterError(f"conf_level must lie in (0, 1), not {self.conf_level!r}")
         if isinstance(self.n_resamples, bool) or not isinstance(self.n_resamples, int) or \

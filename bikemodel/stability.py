@@ -72,6 +72,7 @@ from .whipple import ModelMatrices
 __all__ = [
     "StabilityResult",
     "analyse_designs",
+    "beyond_any_bicycle",
     "critical_speeds",
     "stability_arrays",
     "stability_indexes",
@@ -598,6 +599,15 @@ def stability_arrays(mats: ModelMatrices, *, v_min: float = 0.0, v_max: float = 
 MAX_SPEED = 1000.0
 
 
+def beyond_any_bicycle(name: str, speed: float) -> str | None:
+    """``"NAME = V m/s is beyond any bicycle (at most 1000 m/s)"`` when ``speed`` exceeds
+    :data:`MAX_SPEED`, else None: the one wording of every record and function that
+    refuses such a speed (each raises its own error class with it)."""
+    if speed > MAX_SPEED:
+        return f"{name} = {speed:g} m/s is beyond any bicycle (at most {MAX_SPEED:g} m/s)"
+    return None
+
+
 def _results(v_w, v_c, rng, area, wobble, wob_unstable, v_f, v_min: float, v_max: float,
              compliant: bool) -> list[StabilityResult]:
     """One :class:`StabilityResult` per design from the per-design arrays (both paths)."""
@@ -618,9 +628,8 @@ def _check_speeds(v_min: float, v_max: float) -> None:
             raise ValueError(f"{name} must be finite, not {val!r}")
     if v_min < 0 or v_max <= v_min:
         raise ValueError(f"speed range must satisfy 0 <= v_min < v_max, not [{v_min}, {v_max}]")
-    if v_max > MAX_SPEED:
-        raise ValueError(f"v_max = {v_max:g} m/s is beyond any bicycle (at most "
-                         f"{MAX_SPEED:g} m/s)")
+    if (msg := beyond_any_bicycle("v_max", v_max)) is not None:
+        raise ValueError(msg)
 
 
 def _check_range(v_min: float, v_max: float, dv: float) -> np.ndarray:

@@ -290,12 +290,11 @@ class StudyDefinition:
             raise ParameterError(f"study {self.name!r}: v_extend must be a finite number")
         if self.dv >= self.v_max:
             raise ParameterError(f"study {self.name!r}: dv must be smaller than v_max")
-        from .stability import MAX_SPEED
+        from .stability import beyond_any_bicycle
 
         for key in ("v_max", "v_extend"):
-            if getattr(self, key) > MAX_SPEED:
-                raise ParameterError(f"study {self.name!r}: {key} = {getattr(self, key):g} m/s "
-                                     f"is beyond any bicycle (at most {MAX_SPEED:g} m/s)")
+            if (msg := beyond_any_bicycle(key, getattr(self, key))) is not None:
+                raise ParameterError(f"study {self.name!r}: {msg}")
         self._check_size()
 
     def planned_runs(self) -> int:

@@ -25,7 +25,7 @@ from bikemodel.core.config import ConfigTable
 from bikemodel.core.fileio import check_input_file, read_mapping
 from bikemodel.eigen import speed_grid
 from bikemodel.errors import InputFileError, ParameterError
-from bikemodel.stability import MAX_SPEED
+from bikemodel.stability import beyond_any_bicycle
 
 from .data import PIPELINE_EXAMPLE
 from .fit import METHODS
@@ -432,9 +432,8 @@ def load_definition(path: str | Path | None = None) -> PipelineDefinition:
         if not start < stop:
             raise ParameterError(f"{speeds_sec.field('stop')}: must be above start "
                                  f"({start:g} m/s), not {stop:g}")
-        if stop > MAX_SPEED:
-            raise ParameterError(f"{speeds_sec.field('stop')}: {stop:g} m/s is beyond any "
-                                 f"bicycle (at most {MAX_SPEED:g} m/s)")
+        if (msg := beyond_any_bicycle(speeds_sec.field("stop"), stop)) is not None:
+            raise ParameterError(msg)
         if step > stop - start:
             raise ParameterError(f"{speeds_sec.field('step')}: must be at most stop - start")
         if (stop - start) / step + 1 > _MAX_SPEEDS:
