@@ -90,6 +90,22 @@ def _die_with_parent(parent: int) -> None:
         os._exit(1)
 
 
+def _fork_frozen() -> int:
+    """:func:`os.fork` with the heap moved to the collector's permanent generation across
+    the fork: the child's collections then never walk (and so never copy, page by page)
+    the whole inherited heap, which doubled the cost of a figure. The child keeps it
+    frozen; the parent unfreezes. Raises OSError when no process can be had."""
+    gc.freeze()
+    try:
+        pid = os.fork()
+    except OSError:
+        gc.unfreeze()
+        raise
+    if pid != 0:
+        gc.unfreeze()
+    return pid
+
+
 def _cpus() -> int:
     try:
         return max(1, len(os.sched_getaffinity(0)))
@@ -216,21 +232,14 @@ class FigureWorkers:
         tmp = publish.__enter__()
         read_end, write_end = os.pipe()
         parent = os.getpid()
-        # Objects alive now go to the collector's permanent generation while forking: a
-        # worker's collections then never walk (and so never copy, page by page) the
-        # whole inherited heap, which doubled the cost of a figure.
-        gc.freeze()
         try:
-            pid = os.fork()
+            pid = _fork_frozen()
         except OSError:  # no process to be had (limits, memory): draw it here instead
-            gc.unfreeze()
             os.close(read_end)
             os.close(write_end)
             _discard(publish)
             save_figure(make(), target, dpi=dpi, **savefig_kw)
             return
-        if pid != 0:
-            gc.unfreeze()
         if pid == 0:  # the worker
             code = 1
             try:
@@ -342,8 +351,7 @@ class FigureWorkers:
             self._zygote = None
             for target, publish, job_file in self._jobs.values():
                 job_file.unlink(missing_ok=True)
-                for leftover in (job_file.with_name(job_file.name + ".err"),):
-                    leftover.unlink(missing_ok=True)
+                job_file.with_name(job_file.name + ".err").unlink(missing_ok=True)
                 _discard(publish)
             self._jobs.clear()
         for pid in list(self._running):
@@ -519,11 +527,9 @@ class _Zygote:
         job_r, job_w = os.pipe()
         res_r, res_w = os.pipe()
         parent = os.getpid()
-        gc.freeze()
         try:
-            pid = os.fork()
+            pid = _fork_frozen()
         except OSError:
-            gc.unfreeze()
             for fd in (job_r, job_w, res_r, res_w):
                 os.close(fd)
             raise
@@ -540,7 +546,6 @@ class _Zygote:
                 code = 0
             finally:
                 os._exit(code)
-        gc.unfreeze()
         with contextlib.suppress(OSError):   # as the child does: whichever runs first
             os.setpgid(pid, pid)
         os.close(job_r)
