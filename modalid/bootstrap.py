@@ -63,19 +63,10 @@ from typing import Literal
 
 import numpy as np
 
-from .circlefit import (
-    ANGLE_LAW_LOWER,
-    ANGLE_LAW_UPPER,
-    CIRCLE_LOWER,
-    _select,
-    algebraic_circle,
-    angle_law_residuals,
-    circle_residuals,
-)
+from .circlefit import _select, circle_steps
 from .errors import FitError, HitQualityError
 from .fit import ModalFit, fit_modes
 from .frf import ESTIMATORS, FRFData, convert_form
-from .lsq import levenberg_marquardt
 from .peakpick import half_power
 from .quality import QualitySettings, check_hit
 from .records import HammerTest
@@ -270,11 +261,10 @@ def resampled_frfs(spectra: HitSpectra, weights: tuple[np.ndarray, ...] | None =
 def circle_fit_batch(frequency_hz: np.ndarray, Y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Natural frequency and damping of :func:`modalid.circlefit.circle_fit`, many at once.
 
-    The same steps as :func:`~modalid.circlefit.circle_fit` on a fixed set of lines
-    (algebraic then geometric circle, sweep-rate start, least squares on the angle law
-    (eq. 1 of :mod:`modalid.circlefit`) with ``1e-7 <= zeta <= 0.5``, damping as the mean
-    of the pairwise estimates), for every row of ``Y`` at once: the two least-squares
-    problems of every row are iterated together (:func:`modalid.lsq.levenberg_marquardt`).
+    The steps :func:`~modalid.circlefit.circle_fit` runs on its one FRF
+    (:func:`~modalid.circlefit.circle_steps`: algebraic then geometric circle, sweep-rate
+    start, least squares on the angle law, damping as the mean of the pairwise
+    estimates), on a fixed set of lines for every row of ``Y`` at once.
 
     Parameters
     ----------
@@ -289,50 +279,9 @@ def circle_fit_batch(frequency_hz: np.ndarray, Y: np.ndarray) -> tuple[np.ndarra
         As fitted (windowed); NaN where the fit fails for the reasons
         :func:`~modalid.circlefit.circle_fit` raises :class:`FitError`.
     """
-    w = 2 * np.pi * np.asarray(frequency_hz, dtype=float)
-    Z = np.asarray(Y, dtype=complex)
-    B, n = Z.shape
-    ok = np.all(np.isfinite(Z), axis=1)
-    Z = np.where(ok[:, None], Z, 1.0 + np.arange(n)[None, :] * 1j)  # placeholder rows
-    zm = Z.mean(axis=1, keepdims=True)
-    scale = np.max(np.abs(Z - zm), axis=1, keepdims=True)
-    ok &= scale[:, 0] > 0
-    U = (Z - zm) / np.where(scale > 0, scale, 1.0)
-    x, y = U.real, U.imag
-    p = levenberg_marquardt(circle_residuals(x, y), algebraic_circle(x, y),
-                            lower=CIRCLE_LOWER)
-    centre = zm[:, 0] + scale[:, 0] * (p[:, 0] + 1j * p[:, 1])
-    ok &= np.isfinite(p[:, 2]) & (p[:, 2] > 0)
-    theta = np.unwrap(np.angle(Z - centre[:, None]), axis=1)
-    flip = np.mean(np.diff(theta, axis=1), axis=1) > 0
-    theta = np.where(flip[:, None], -theta, theta)
-    spacing = -np.diff(theta, axis=1) / np.diff(w)[None, :]
-    ok &= np.all(spacing > 0, axis=1)
-    j = np.argmax(spacing, axis=1)
-    rows = np.arange(B)
-    wn0 = 0.5 * (w[j] + w[j + 1])
-    th0 = 0.5 * (theta[rows, j] + theta[rows, j + 1])
-    z0 = np.clip(1.0 / (wn0 * np.where(spacing[rows, j] > 0, spacing[rows, j], 1.0)),
-                 1e-7, 0.5)
-
-    q = levenberg_marquardt(angle_law_residuals(w, theta), np.column_stack([th0, wn0, z0]),
-                            lower=ANGLE_LAW_LOWER, upper=ANGLE_LAW_UPPER)
-    th_n, wn = q[:, 0], q[:, 1]
-    ok &= (wn > w[0]) & (wn < w[-1])
-    dth = th_n[:, None] - theta                               # > 0 above resonance
-    above, below = dth > 1e-9, dth < -1e-9
-    ok &= above.any(axis=1) & below.any(axis=1)
-    ta = np.tan(dth / 2)                                      # (B, n)
-    wa, wb = w[None, :, None], w[None, None, :]
-    num = wa**2 - wb**2
-    den = 2 * wn[:, None, None] * (wa * ta[:, :, None] + wb * (-ta)[:, None, :])
-    pair = above[:, :, None] & below[:, None, :]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        zetas = np.where(pair, num / np.where(pair, den, 1.0), 0.0)
-        zeta = zetas.sum(axis=(1, 2)) / pair.sum(axis=(1, 2))
-    ok &= zeta > 0            # as circle_fit: a non-positive damping is no fit
-    f = np.where(ok, wn / (2 * np.pi), np.nan)
-    return f, np.where(ok, zeta, np.nan)
+    c = circle_steps(frequency_hz, Y)
+    ok = c.failure == 0
+    return np.where(ok, c.wn / (2 * np.pi), np.nan), np.where(ok, c.zeta, np.nan)
 
 
 # ---------------------------------------------------------------------------------------

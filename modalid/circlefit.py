@@ -37,7 +37,7 @@ import numpy as np
 from .errors import FitError
 from .lsq import levenberg_marquardt
 
-__all__ = ["CircleFit", "circle_fit", "fit_circle"]
+__all__ = ["CircleFit", "CircleSteps", "circle_fit", "circle_steps", "fit_circle"]
 
 
 class CircleFit(NamedTuple):
@@ -191,6 +191,115 @@ def _select(f: np.ndarray, a2: np.ndarray, k: int, n_min_side: int) -> tuple[int
     return lo, hi + 1
 
 
+class CircleSteps(NamedTuple):
+    """Steps 1-3 of the module's fit for rows of FRF points (:func:`circle_steps`).
+
+    Arrays of shape ``(B,)``, one entry per row; ``failure`` is 0 where the row was
+    fitted, else the first check that failed: 1 the points coincide or are not finite,
+    2 the geometric circle did not converge, 3 the points do not sweep monotonically
+    round it, 4 the natural frequency falls outside them, 5 no points on both sides of
+    the resonance, 6 a mean pairwise damping that is not positive.
+    """
+
+    centre: np.ndarray
+    radius: np.ndarray
+    residual: np.ndarray
+    flip: np.ndarray
+    wn: np.ndarray
+    theta_n: np.ndarray
+    zeta: np.ndarray
+    scatter: np.ndarray
+    failure: np.ndarray
+
+
+def circle_steps(frequency_hz: np.ndarray, Y: np.ndarray) -> CircleSteps:
+    """Steps 1-3 of the circle fit on fixed lines, for every row of ``Y`` at once.
+
+    Parameters
+    ----------
+    frequency_hz : ndarray, shape (n,)
+        Lines fitted [Hz] (at least 3).
+    Y : ndarray, complex, shape (B, n)
+        Mobility on those lines, one FRF per row.
+
+    Returns
+    -------
+    CircleSteps
+        Circle (step 1, in each row's own sweep direction: ``flip`` where the data run
+        anticlockwise, whose angles are mirrored), ``theta_n``, ``omega_n`` [rad/s] of
+        the angle law with ``1e-7 <= zeta <= 0.5`` (step 2), and the mean and relative
+        standard deviation of the pairwise damping estimates (step 3). The two
+        least-squares problems of every row are iterated together
+        (:func:`modalid.lsq.levenberg_marquardt`).
+
+    Raises
+    ------
+    numpy.linalg.LinAlgError
+        A row's points are collinear (no algebraic circle).
+    """
+    w = 2 * np.pi * np.asarray(frequency_hz, dtype=float)
+    Z = np.asarray(Y, dtype=complex)
+    B, n = Z.shape
+    failure = np.zeros(B, dtype=int)
+
+    def fail(bad: np.ndarray, code: int) -> None:
+        failure[(failure == 0) & bad] = code
+
+    finite = np.all(np.isfinite(Z), axis=1)
+    Z = np.where(finite[:, None], Z, 1.0 + np.arange(n)[None, :] * 1j)  # placeholder rows
+    zm = Z.mean(axis=1, keepdims=True)
+    scale = np.max(np.abs(Z - zm), axis=1, keepdims=True)
+    fail(~finite | ~(scale[:, 0] > 0), 1)
+    U = (Z - zm) / np.where(scale > 0, scale, 1.0)     # conditioned coordinates
+    x, y = U.real, U.imag
+    resid_jac = circle_residuals(x, y)
+    p = levenberg_marquardt(resid_jac, algebraic_circle(x, y), lower=CIRCLE_LOWER)
+    fail(~(np.isfinite(p[:, 2]) & (p[:, 2] > 0)), 2)
+    r = np.where(p[:, 2] > 0, p[:, 2], 1.0)
+    residual = np.sqrt(np.mean(resid_jac(p)[0] ** 2, axis=1)) / r
+    centre = zm[:, 0] + scale[:, 0] * (p[:, 0] + 1j * p[:, 1])
+    # a clockwise sweep is the e^{+i omega t} convention; mirror data swept the other way
+    theta = np.unwrap(np.angle(Z - centre[:, None]), axis=1)
+    flip = np.mean(np.diff(theta, axis=1), axis=1) > 0
+    theta = np.where(flip[:, None], -theta, theta)
+    spacing = -np.diff(theta, axis=1) / np.diff(w)[None, :]   # sweep rate between lines
+    fail(~np.all(spacing > 0, axis=1), 3)
+    j = np.argmax(spacing, axis=1)
+    rows = np.arange(B)
+    wn0 = 0.5 * (w[j] + w[j + 1])
+    th0 = 0.5 * (theta[rows, j] + theta[rows, j + 1])
+    # d theta / d omega = 1 / (zeta omega_n) at omega_n
+    z0 = np.clip(1.0 / (wn0 * np.where(spacing[rows, j] > 0, spacing[rows, j], 1.0)),
+                 1e-7, 0.5)
+    # rows that failed above are iterated too (flagged already): their trials at the
+    # omega_n = 0 bound divide by zero, and are refused as non-finite
+    with np.errstate(divide="ignore", invalid="ignore"):
+        q = levenberg_marquardt(angle_law_residuals(w, theta),
+                                np.column_stack([th0, wn0, z0]),
+                                lower=ANGLE_LAW_LOWER, upper=ANGLE_LAW_UPPER)
+    th_n, wn = q[:, 0], q[:, 1]
+    fail(~((wn > w[0]) & (wn < w[-1])), 4)
+    # damping from every pair of points either side of resonance (Ewins eq. 4.23)
+    dth = th_n[:, None] - theta                               # > 0 above resonance
+    above, below = dth > 1e-9, dth < -1e-9
+    fail(~(above.any(axis=1) & below.any(axis=1)), 5)
+    ta = np.tan(dth / 2)                                      # (B, n)
+    wa, wb = w[None, :, None], w[None, None, :]
+    num = wa**2 - wb**2
+    den = 2 * wn[:, None, None] * (wa * ta[:, :, None] + wb * (-ta)[:, None, :])
+    pair = above[:, :, None] & below[:, None, :]
+    count = np.maximum(pair.sum(axis=(1, 2)), 1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        zetas = np.where(pair, num / np.where(pair, den, 1.0), 0.0)
+        zeta = zetas.sum(axis=(1, 2)) / count
+        spread = np.sqrt(np.where(pair, (zetas - zeta[:, None, None]) ** 2, 0.0)
+                         .sum(axis=(1, 2)) / count)
+    fail(~(zeta > 0), 6)   # a damping ratio must be positive: the points are not one mode's
+    scatter = np.where(zeta > 0, spread / np.where(zeta > 0, zeta, 1.0), np.nan)
+    return CircleSteps(centre, r * scale[:, 0], residual, flip, wn, th_n, zeta, scatter,
+                       failure)
+
+
 def circle_fit(frequency_hz: np.ndarray, Y: np.ndarray, peak_index: int | None = None, *,
                n_min_side: int = 2) -> CircleFit:
     """Kennedy-Pancu circle fit of the mode nearest ``peak_index`` of a mobility FRF.
@@ -234,43 +343,28 @@ def circle_fit(frequency_hz: np.ndarray, Y: np.ndarray, peak_index: int | None =
         raise FitError(f"fewer than {n_min_side} lines either side of the peak at "
                        f"{f[k]:g} Hz to fit a circle to")
     fp, zp = f[lo:hi], Y[lo:hi]
-    # a clockwise sweep is the e^{+i omega t} convention; mirror data swept the other way
-    centre, radius, res = fit_circle(zp)
-    theta = np.unwrap(np.angle(zp - centre))
-    flip = np.mean(np.diff(theta)) > 0
-    if flip:
-        theta = -theta
-    w = 2 * np.pi * fp
-    spacing = -np.diff(theta) / np.diff(w)         # sweep rate between adjacent lines
-    if np.any(spacing <= 0):
-        raise FitError(f"the points around {f[k]:g} Hz do not sweep monotonically round "
-                       "the circle (noise or a neighbouring mode)")
-    j = int(np.argmax(spacing))
-    wn0 = 0.5 * (w[j] + w[j + 1])
-    theta_n0 = 0.5 * (theta[j] + theta[j + 1])
-    zeta0 = 1.0 / (wn0 * spacing[j])                # d theta/d omega = 1/(zeta omega_n) at omega_n
-
-    q0 = np.array([[theta_n0, wn0, np.clip(zeta0, 1e-7, 0.5)]])
-    theta_n, wn, _ = levenberg_marquardt(angle_law_residuals(w, theta[None]), q0,
-                                         lower=ANGLE_LAW_LOWER, upper=ANGLE_LAW_UPPER)[0]
-    if not w[0] < wn < w[-1]:
-        raise FitError(f"the circle fit near {f[k]:g} Hz put the natural frequency outside "
-                       "the points fitted")
-    # damping from pairs of points either side of resonance (Ewins eq. 4.23)
-    dth = theta_n - theta                           # > 0 above resonance
-    above, below = dth > 1e-9, dth < -1e-9
-    if not above.any() or not below.any():
-        raise FitError(f"no points on both sides of the resonance at {wn / 2 / np.pi:g} Hz")
-    wa, ta = w[above][:, None], np.tan(dth[above] / 2)[:, None]
-    wb, tb = w[below][None, :], np.tan(-dth[below] / 2)[None, :]
-    zetas = ((wa**2 - wb**2) / (2 * wn * (wa * ta + wb * tb))).ravel()
-    zeta = float(np.mean(zetas))
-    if not zeta > 0:   # a damping ratio must be positive: the points are not one mode's
-        raise FitError(f"the circle near {wn / 2 / np.pi:g} Hz gives a damping ratio of "
-                       f"{zeta:.2g} from its pairs of points (noise or a neighbouring mode)")
-    scatter = float(np.std(zetas) / zeta) if zetas.size > 1 else 0.0
-    if flip:  # back to the data's own convention (its residue is the conjugate)
-        theta_n = -theta_n
+    try:
+        c = circle_steps(fp, zp[None])
+    except np.linalg.LinAlgError:
+        raise FitError("the points to fit a circle to are collinear") from None
+    wn, zeta, radius = float(c.wn[0]), float(c.zeta[0]), float(c.radius[0])
+    fn = wn / 2 / np.pi
+    failed = {
+        1: "the points to fit a circle to coincide or are not finite",
+        2: "the circle fit did not converge",
+        3: f"the points around {f[k]:g} Hz do not sweep monotonically round the circle "
+           "(noise or a neighbouring mode)",
+        4: f"the circle fit near {f[k]:g} Hz put the natural frequency outside the points "
+           "fitted",
+        5: f"no points on both sides of the resonance at {fn:g} Hz",
+        6: f"the circle near {fn:g} Hz gives a damping ratio of {zeta:.2g} from its pairs "
+           "of points (noise or a neighbouring mode)",
+    }.get(int(c.failure[0]))
+    if failed is not None:
+        raise FitError(failed)
+    theta_n = -float(c.theta_n[0]) if c.flip[0] else float(c.theta_n[0])
+    # back to the data's own convention (a mirrored sweep's residue is the conjugate)
     A = 2 * zeta * wn * 2 * radius * np.exp(1j * theta_n)
+    centre, res, scatter = complex(c.centre[0]), float(c.residual[0]), float(c.scatter[0])
     return CircleFit(float(wn / (2 * np.pi)), zeta, complex(A), centre, radius, res, scatter,
                      fp, zp, float(theta_n))
